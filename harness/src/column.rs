@@ -315,9 +315,12 @@ pub struct ColumnOptions {
     pub out_dir: PathBuf,
     /// Progress bars.
     pub progress: bool,
+    /// Run the peer comparisons (LAMMPS, LIGGGHTS) that are not in the cache.
+    pub peers: bool,
 }
 
-fn root() -> PathBuf {
+/// The repository root (the working directory when it holds `data/`, else the source tree's).
+pub(crate) fn root() -> PathBuf {
     if Path::new("data/benchmarks/column.toml").exists() {
         PathBuf::from(".")
     } else {
@@ -678,6 +681,8 @@ pub struct ColumnReport {
     pub sweep: Vec<RunResult>,
     /// Aspect runs (aspect, runs).
     pub aspects: Vec<(f64, Vec<RunResult>)>,
+    /// The peer comparisons (run with `--peers`, else those in the cache).
+    pub peers: Option<crate::column_peers::PeersReport>,
 }
 
 /// Runs the benchmark at one size and writes `reports/column.md` and `column.png` (and
@@ -798,10 +803,22 @@ pub fn run(opts: &ColumnOptions) -> anyhow::Result<ColumnReport> {
             aspects.push((a, runs));
         }
     }
+    let laws: Vec<(String, Law)> = sets.iter().map(|(k, l, _)| (k.clone(), *l)).collect();
+    let peers = crate::column_peers::run(
+        &b,
+        &opts.size,
+        &seeds,
+        &laws,
+        &opts.out_dir.join("peers"),
+        opts.progress,
+        opts.fresh && opts.peers,
+        opts.peers,
+    )?;
     let report = ColumnReport {
         sets,
         sweep,
         aspects,
+        peers: Some(peers),
     };
     write_report(&b, &exp, opts, &report)?;
     Ok(report)
@@ -1208,6 +1225,14 @@ fn write_report(
         }
     }
     let _ = writeln!(md);
+    if let Some(peers) = &rep.peers {
+        md.push_str(&crate::column_peers::markdown(peers, opts.peers));
+        let curves = crate::column_peers::curves(peers);
+        if !curves.is_empty() {
+            crate::plot_column::peers_figure(&opts.report_dir.join("column_peers"), &curves)?;
+            let _ = writeln!(md, "![D99 of geoflow and the peers](column_peers.png)\n");
+        }
+    }
     let _ = writeln!(md, "## Reading\n");
     let _ = writeln!(md, "{}", reading(b, exp, rep));
 

@@ -17,6 +17,21 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+enum PeersAction {
+    /// Which peers are installed, where, and which version.
+    Check,
+    /// Install the missing peers from Debian's packages (apt-get; needs root).
+    Install {
+        /// Only print the apt-get command.
+        #[arg(long)]
+        dry_run: bool,
+        /// Peers to install (default: all): lammps, liggghts, yade, openfoam.
+        #[arg(value_delimiter = ',')]
+        only: Vec<String>,
+    },
+}
+
+#[derive(Subcommand)]
 enum Command {
     /// Run a scene (a file, or a name under data/scenes/): VTK frames + summary.json.
     Run {
@@ -73,6 +88,15 @@ enum Command {
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Also run LAMMPS (set 1) and LIGGGHTS (set 2) on the same packings, side by side
+        /// (installed peers only; the others are reported as missing).
+        #[arg(long)]
+        peers: bool,
+    },
+    /// The peer codes (LAMMPS, LIGGGHTS, YADE, OpenFOAM): which are installed, or install them.
+    Peers {
+        #[command(subcommand)]
+        action: PeersAction,
     },
     /// List the scenes under data/scenes/.
     Scenes,
@@ -359,6 +383,7 @@ fn main() -> Result<()> {
             threads,
             report_dir,
             quiet,
+            peers,
         } => {
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -366,6 +391,7 @@ fn main() -> Result<()> {
                 .num_threads(threads)
                 .build()?;
             let opts = harness::column::ColumnOptions {
+                peers,
                 size,
                 lift_speed,
                 aspects: aspect,
@@ -394,6 +420,48 @@ fn main() -> Result<()> {
             }
             println!("wrote {}/column.md and column.png", report_dir.display());
         }
+        Command::Peers { action } => match action {
+            PeersAction::Check => {
+                use harness::peers;
+                for info in peers::check() {
+                    match &info.program {
+                        Some(p) => println!(
+                            "{:9} found: {} (Debian {} {})",
+                            info.peer.name(),
+                            p.display(),
+                            info.peer.package(),
+                            info.package_version.as_deref().unwrap_or("version unknown")
+                        ),
+                        None => println!(
+                            "{:9} missing: {}",
+                            info.peer.name(),
+                            peers::missing(info.peer)
+                        ),
+                    }
+                }
+            }
+            PeersAction::Install { dry_run, only } => {
+                use harness::peers::{self, Peer};
+                let list: Vec<Peer> = if only.is_empty() {
+                    Peer::ALL.to_vec()
+                } else {
+                    only.iter()
+                        .map(|n| {
+                            Peer::ALL
+                                .iter()
+                                .copied()
+                                .find(|p| p.package() == n.to_lowercase())
+                                .ok_or_else(|| {
+                                    anyhow::anyhow!(
+                                        "unknown peer `{n}` (lammps, liggghts, yade, openfoam)"
+                                    )
+                                })
+                        })
+                        .collect::<Result<_>>()?
+                };
+                peers::install(&list, dry_run)?;
+            }
+        },
         Command::Scenes => {
             for (name, desc) in run::list_scenes()? {
                 println!("{name:24} {desc}");

@@ -295,3 +295,73 @@ pub fn runout_figure(stem: &Path, series: &[RunoutSeries]) -> anyhow::Result<()>
     std::fs::rename(&tmp, &png)?;
     Ok(())
 }
+
+/// One line of [`peers_figure`]: label (empty: none), colour group (even: geoflow, solid; odd:
+/// a peer, dashed), (t (s), D99 (m)).
+pub type PeerCurve = (String, usize, Vec<(f64, f64)>);
+
+/// Writes `<stem>.png`: D99(t) of geoflow and each peer, one line per code and seed
+/// (`curves`: label — empty for all but the first seed —, colour group, (t (s), D99 (m))).
+/// geoflow's lines are solid, the peers' dashed.
+pub fn peers_figure(stem: &Path, curves: &[PeerCurve]) -> anyhow::Result<()> {
+    let png = stem.with_extension("png");
+    let tmp = stem.with_extension("tmp.png");
+    {
+        let root = BitMapBackend::new(&tmp, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let t_end = curves
+            .iter()
+            .flat_map(|c| c.2.iter().map(|p| p.0))
+            .fold(0.1, f64::max);
+        let d_top = curves
+            .iter()
+            .flat_map(|c| c.2.iter().map(|p| p.1))
+            .fold(0.1, f64::max)
+            * 110.0;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                "D99(t): geoflow (solid) and the peers (dashed), every seed",
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_end, 0.0..d_top)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("D99 (cm)")
+            .draw()
+            .map_err(err)?;
+        for (label, group, pts) in curves {
+            let colour = COLOURS[group % COLOURS.len()];
+            let line: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, 100.0 * p.1)).collect();
+            let style = colour.stroke_width(2);
+            let anno = if group % 2 == 0 {
+                chart
+                    .draw_series(LineSeries::new(line, style))
+                    .map_err(err)?
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(line, 6, 4, style))
+                    .map_err(err)?
+            };
+            if !label.is_empty() {
+                anno.label(label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+        root.present().context("writing the PNG")?;
+    }
+    std::fs::rename(&tmp, &png)?;
+    Ok(())
+}

@@ -1,0 +1,105 @@
+//! The sand column (`ci` size) run by LAMMPS and LIGGGHTS from geoflow's packing, through the
+//! translators of `harness/src/peers/`, measured by the same pile code (issue 10).
+//!
+//! Each test needs its peer installed. Without it the test says so and passes, unless the
+//! environment variable `GEOFLOW_REQUIRE_PEERS` names the peer (`.ci/run` installs LAMMPS and
+//! LIGGGHTS and sets it), so CI cannot skip them silently.
+//!
+//! Cost: per test one `ci` preparation (shared with tests/column.rs through the packing cache,
+//! ~10 s when not cached) and 1,485 spheres × 37,500 steps in each code: ~10 s geoflow, ~10 s
+//! LAMMPS, ~20 s LIGGGHTS on 2 cores.
+
+use harness::column::{self, Law};
+use harness::column_peers::{self, early_worst, EARLY_BAND, EARLY_UNTIL};
+use harness::peers::{self, Peer};
+
+fn required(p: Peer) -> bool {
+    std::env::var("GEOFLOW_REQUIRE_PEERS")
+        .is_ok_and(|v| v.split(',').any(|x| x.trim() == p.package()))
+}
+
+/// Runs the comparison of `set` (fresh, not from the cache) or returns `None` when the peer is
+/// missing and not required.
+fn compare(peer: Peer, set: &str) -> Option<column_peers::Comparison> {
+    if !peers::find(peer).available() {
+        assert!(!required(peer), "{}", peers::missing(peer));
+        eprintln!("skipped: {}", peers::missing(peer));
+        return None;
+    }
+    let (b, _) = column::load().expect("column.toml");
+    let law: Law = column::law_of(&b.sets[set], None).expect("law");
+    let out = std::env::temp_dir().join(format!("geoflow-peers-test-{}", std::process::id()));
+    let rep = column_peers::run(
+        &b,
+        "ci",
+        &[1],
+        &[(set.to_string(), law)],
+        &out,
+        false,
+        true,
+        true,
+    )
+    .expect("comparison runs");
+    let _ = std::fs::remove_dir_all(&out);
+    assert!(rep.skipped.is_empty(), "skipped: {:?}", rep.skipped);
+    let c = rep
+        .comparisons
+        .into_iter()
+        .find(|c| c.peer == peer)
+        .expect("a comparison");
+    let p = &c.pairs[0];
+    // The translation ran and its dump parsed: one frame per sample, every sphere in it.
+    assert_eq!(p.peer.series.len(), p.geoflow.series.len(), "frames");
+    assert_eq!(p.peer.particles, p.geoflow.particles);
+    assert!(p.peer.steps > 0 && p.peer.wall_seconds > 0.0);
+    Some(c)
+}
+
+/// LAMMPS `gran/hertz/history` on set 1 (the paper literally, a law LAMMPS has exactly):
+/// D99 within 2 % up to t = 0.2 s — issue 10's criterion; measured 0.35 % (ci size, seed 1).
+/// Before 0.2 s the two runs differ by round-off amplified by the collisions; the golden parity
+/// fixtures (tests/lammps_parity.rs) show agreement to 1e-10 over the first 100 steps.
+#[test]
+fn lammps_column_d99_within_2_percent_to_0_2_s() {
+    let Some(c) = compare(Peer::Lammps, "literal") else {
+        return;
+    };
+    let p = &c.pairs[0];
+    let w = early_worst(p);
+    assert!(
+        w <= EARLY_BAND,
+        "D99 differs by {:.2} % before t = {EARLY_UNTIL} s",
+        100.0 * w
+    );
+    // The pile spreads in both (from 9.6 cm to ~30 cm by 0.2 s at this size).
+    let at = |s: &[column_peers::Point]| s.iter().find(|q| (q.t - 0.2).abs() < 1e-3).map(|q| q.d99);
+    assert!(at(&p.peer.series).expect("0.2 s") > 2.0 * p.peer.series[0].d99);
+}
+
+/// LIGGGHTS `model hertz tangential history rolling_friction epsd2` on set 2 (restitution
+/// damping, EPSD2), geoflow with LIGGGHTS's k_t: the final D_h within 5 % of geoflow's.
+/// Band: 2 × the difference measured on this seed (2.3 %; D99 within 1.34 % up to 0.2 s),
+/// which comes from the one law difference left, LIGGGHTS's sliding rule (spring capped at
+/// μ|F_n|, no damping while sliding), and from chaos after 0.2 s (the seed spread of D_h at the
+/// default size is 0.3–1.6 %); a translation error (a wrong Y, e or μ_r) moves D_h far more (the
+/// sweep's D_h spans 24–29 cm over μ_r 0.1–0.6 and e 0.3–0.6).
+#[test]
+fn liggghts_column_final_diameter_within_5_percent() {
+    let Some(c) = compare(Peer::Liggghts, "published") else {
+        return;
+    };
+    let p = &c.pairs[0];
+    let g = p.geoflow.series.last().expect("series").d_h;
+    let l = p.peer.series.last().expect("series").d_h;
+    assert!(
+        g > 0.15 && l > 0.15,
+        "piles spread: geoflow {g} m, LIGGGHTS {l} m"
+    );
+    assert!(
+        (g - l).abs() / l <= 0.05,
+        "final D_h: geoflow {:.2} cm, LIGGGHTS {:.2} cm",
+        100.0 * g,
+        100.0 * l
+    );
+    assert!(p.geoflow.at_rest == Some(true), "set 2 comes to rest");
+}
