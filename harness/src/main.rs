@@ -159,6 +159,9 @@ enum Command {
         /// Write the table to this Markdown file too.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Also run the same packing in LAMMPS, alternating with geoflow, and print the ratio.
+        #[arg(long)]
+        peers: bool,
     },
 }
 
@@ -472,8 +475,9 @@ fn main() -> Result<()> {
             steps,
             threads,
             report,
+            peers,
         } => {
-            bench::bench(&scene, steps, &threads, report.as_deref())?;
+            bench::bench(&scene, steps, &threads, report.as_deref(), peers)?;
         }
     }
     Ok(())

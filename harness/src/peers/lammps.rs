@@ -271,7 +271,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
     let _ = writeln!(
         s,
         "dump            d all custom {} {dump} id radius x y z vx vy vz",
-        case.dump_every.max(1)
+        case.dump_every.clamp(1, i32::MAX as u64)
     );
     let _ = writeln!(s, "dump_modify     d sort id time yes format float %.10g");
     let _ = writeln!(s, "thermo_style    custom step atoms ke");

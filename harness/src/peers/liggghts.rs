@@ -240,7 +240,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Resu
     let _ = writeln!(
         s,
         "dump            d all custom {} {dump} id radius x y z vx vy vz",
-        case.dump_every.max(1)
+        case.dump_every.clamp(1, i32::MAX as u64)
     );
     let _ = writeln!(s, "dump_modify     d sort id");
     let steps = case.steps();
