@@ -128,6 +128,8 @@ pub struct Fig3Options {
     pub progress: bool,
     /// Switch gravity off in both methods (a test: every score must then fail).
     pub no_gravity: bool,
+    /// Run the LAMMPS comparison when it is not in the cache (`--peers`).
+    pub peers: bool,
 }
 
 /// The scores of one snapshot time.
@@ -495,14 +497,18 @@ pub fn sample_times(b: &Benchmark, until: f64) -> Vec<f64> {
 }
 
 fn dem_profile(sim: &Simulation<2>, d_mean: f64, column: f64) -> (Profile, usize) {
-    let cols = Profile::empty(0.0, 50.0, column);
     let p = &sim.particles;
     let x: Vec<[f64; 2]> = p.x.iter().map(|v| [v[0], v[1]]).collect();
-    let bd = body(&x, &p.radius, 2.0 * d_mean);
-    (
-        particle_profile(&x, &p.radius, &bd.member, &cols),
-        bd.strays,
-    )
+    particles_profile(&x, &p.radius, d_mean, column)
+}
+
+/// The height profile of the body of discs at `x` (m) with radii `r` on the benchmark's
+/// columns of width `column` over the 50 m box, and the count of discs outside the body (link
+/// gap 2 `d_mean`): the one code every DEM (geoflow or a peer's dump) is measured with.
+pub fn particles_profile(x: &[[f64; 2]], r: &[f64], d_mean: f64, column: f64) -> (Profile, usize) {
+    let cols = Profile::empty(0.0, 50.0, column);
+    let bd = body(x, r, 2.0 * d_mean);
+    (particle_profile(x, r, &bd.member, &cols), bd.strays)
 }
 
 /// Runs the DEM to `until` with parameters `p`, sampling at [`sample_times`]; `frame` is
@@ -782,6 +788,26 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     };
     std::fs::create_dir_all(&opts.report_dir)?;
     if !opts.no_gravity {
+        let (pair, missing) = match crate::fig3_peers::run(
+            &b,
+            &opts.size,
+            opts.until,
+            &dp,
+            &opts.out_dir.join("peers"),
+            opts.progress,
+            opts.peers,
+        ) {
+            Ok(p) => (p, None),
+            Err(e) => {
+                eprintln!("peers: {e:#}");
+                (
+                    None,
+                    Some(format!("The LAMMPS comparison did not run: {e:#}")),
+                )
+            }
+        };
+        let peers_md =
+            crate::fig3_peers::markdown(pair.as_ref(), missing.as_deref(), &cip, &times, b.h_f)?;
         profile_panels(&opts.report_dir.join("fig3"), &panels, 900)?;
         let sc = dem_scenes(&b, &opts.size, opts.until, &dp)?;
         let cip_text = cip_scene(&b, &opts.size, opts.until, &cp, false)?;
@@ -792,6 +818,7 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
             &sc,
             &cip_text,
             dem.dt,
+            &peers_md,
         )?;
     }
     Ok(result)
@@ -804,6 +831,7 @@ fn write_report(
     dem: &DemScenes,
     cip_text: &str,
     dt: f64,
+    peers_md: &str,
 ) -> anyhow::Result<()> {
     let s = &b.sizes[&r.size];
     let (dp, cp) = (&r.dem_params, &r.cip_params);
@@ -909,7 +937,9 @@ fn write_report(
             the block compacts under its own weight (mean overlap {:.0} % of R), so its 2D bulk density \
             ({:.0} kg/m³) is not the 0.6 ρ of a rigid monolayer.", r.overlap.0, 100.0 * r.overlap.1, r.dem_bulk_density)?;
     }
-    writeln!(m, "\n## Reading\n")?;
+    writeln!(m)?;
+    m.push_str(peers_md);
+    writeln!(m, "## Reading\n")?;
     for sn in &r.snapshots {
         if let (Some(a), Some(b)) = (sn.scores.front_a, sn.scores.front_b) {
             writeln!(

@@ -6,6 +6,7 @@ pub mod cip_run;
 pub mod column;
 pub mod column_peers;
 pub mod fig3;
+pub mod fig3_peers;
 pub mod fig3_sweep;
 pub mod metrics;
 pub mod parity;

@@ -124,6 +124,10 @@ enum Command {
         /// With --sweep: ignore cached runs.
         #[arg(long)]
         fresh: bool,
+        /// Also run the DEM block in LAMMPS from the same packing (without cohesion, which
+        /// LAMMPS 2021 lacks) and score it beside geoflow and the CIP.
+        #[arg(long)]
+        peers: bool,
     },
     /// The verification suite: analytic DEM cases, LAMMPS golden parity and the CIP cases; writes a report and
     /// exits non-zero on any failure.
@@ -311,6 +315,7 @@ fn main() -> Result<()> {
             quiet,
             sweep,
             fresh,
+            peers,
         } => {
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -354,6 +359,7 @@ fn main() -> Result<()> {
                     out_dir: PathBuf::from("out"),
                     progress: !quiet,
                     no_gravity: false,
+                    peers,
                 })
             })?;
             println!(

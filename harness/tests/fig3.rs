@@ -23,6 +23,7 @@ fn ci_size_scores_are_finite_and_bounded_and_gravity_off_fails_them() {
         out_dir: dir.join("out"),
         progress: false,
         no_gravity: false,
+        peers: false,
     };
     let r = run(&opts).unwrap();
     assert_eq!(r.snapshots.len(), 3);
