@@ -796,6 +796,7 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
             &opts.out_dir.join("peers"),
             opts.progress,
             opts.peers,
+            false,
         ) {
             Ok(p) => (p, None),
             Err(e) => {
@@ -806,8 +807,30 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
                 )
             }
         };
-        let peers_md =
+        let mut peers_md =
             crate::fig3_peers::markdown(pair.as_ref(), missing.as_deref(), &cip, &times, b.h_f)?;
+        let (foam, foam_missing) = match crate::fig3_peers::run_openfoam(
+            &b,
+            &opts.size,
+            opts.until,
+            &cp,
+            &opts.out_dir.join("peers"),
+            opts.peers,
+            false,
+        ) {
+            Ok(f) => (f, None),
+            Err(e) => {
+                eprintln!("peers: {e:#}");
+                (None, Some(format!("The OpenFOAM run did not run: {e:#}")))
+            }
+        };
+        peers_md.push_str(&crate::fig3_peers::foam_markdown(
+            foam.as_ref(),
+            foam_missing.as_deref(),
+            &cip,
+            &times,
+            b.h_f,
+        )?);
         profile_panels(&opts.report_dir.join("fig3"), &panels, 900)?;
         let sc = dem_scenes(&b, &opts.size, opts.until, &dp)?;
         let cip_text = cip_scene(&b, &opts.size, opts.until, &cp, false)?;

@@ -10,6 +10,12 @@
 //! coefficient error). Both start from the settled packing with contact histories at zero and
 //! the gate removed at t = 0. The pair of runs is cached in `.cache/packings/peers/` by the
 //! geoflow run scene, the LAMMPS input, its version and [`dem_core::PHYSICS_REVISION`].
+//!
+//! The continuum side: [`run_openfoam`] writes the report's CIP scene as an OpenFOAM `interFoam`
+//! case (`peers/openfoam.rs`), runs it serially and reads its α fields into the same grid-profile
+//! code as the CIP's φ; [`foam_markdown`] scores interFoam against the CIP with the SPEC §4
+//! scores, and gives both solvers' cell-steps per second and wall time per simulated second
+//! (they take different time steps). Cached by the written case files and the version.
 
 use crate::cache;
 use crate::fig3::{
@@ -78,8 +84,8 @@ pub struct Fig3Pair {
     pub notes: Vec<String>,
 }
 
-/// Runs (`compute`) or loads the LAMMPS comparison of one size; `Ok(None)` when it is neither
-/// cached nor computed.
+/// Runs (`compute`) or loads the LAMMPS comparison of one size (`fresh`: not from the cache);
+/// `Ok(None)` when it is neither cached nor computed.
 ///
 /// # Errors
 ///
@@ -92,6 +98,7 @@ pub fn run(
     out_dir: &Path,
     progress: bool,
     compute: bool,
+    fresh: bool,
 ) -> anyhow::Result<Option<Fig3Pair>> {
     let p = DemParams {
         cohesion: 0.0,
@@ -127,7 +134,7 @@ pub fn run(
         &case.name,
         &(dem_core::PHYSICS_REVISION, &sc.run, &tr.input, &version),
     )?;
-    if let Some(p) = cache::load::<Fig3Pair>(&file) {
+    if let Some(p) = cache::load::<Fig3Pair>(&file).filter(|_| !fresh) {
         return Ok(Some(p));
     }
     if !compute {
@@ -289,6 +296,201 @@ pub fn markdown(
             r.rate()
         )?;
     }
+    writeln!(m)?;
+    Ok(m)
+}
+
+/// The OpenFOAM `interFoam` run of the report's CIP scene.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FoamResult {
+    /// The run.
+    pub run: crate::peers::openfoam::FoamRun,
+    /// Cells in x and y.
+    pub grid: [usize; 2],
+    /// Cell size (m).
+    pub dx: f64,
+    /// Initial profile.
+    pub profile0: Profile,
+    /// Samples at the fig3 sample times.
+    pub samples: Vec<Sample>,
+    /// Translation notes.
+    pub notes: Vec<String>,
+}
+
+/// Runs (`compute`) or loads interFoam on the CIP scene of `size` with parameters `cp`
+/// (`fresh`: not from the cache); `Ok(None)` when it is neither cached nor computed.
+///
+/// # Errors
+///
+/// OpenFOAM missing (when computing), a utility failing, or its output unreadable.
+pub fn run_openfoam(
+    b: &Benchmark,
+    size: &str,
+    until: f64,
+    cp: &crate::fig3::CipParams,
+    out_dir: &Path,
+    compute: bool,
+    fresh: bool,
+) -> anyhow::Result<Option<FoamResult>> {
+    use crate::metrics::{grid_body, grid_profile, GridField};
+    use crate::peers::openfoam::{self, FoamCase};
+    let text = crate::fig3::cip_scene(b, size, until, cp, false)?;
+    let path = root().join(&b.cip_scene);
+    let cscene = crate::cip_run::CipScene::parse(&text, &path)?;
+    let cb = cscene.build(&text, &path)?;
+    let dir = out_dir.join(format!("fig3-{size}-openfoam"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let case = FoamCase {
+        config: &cb.config,
+        rects: &cb.rects,
+        duration: until,
+        write_every: SAMPLE_EVERY,
+    };
+    let notes = openfoam::write_case(&dir, &case)?;
+    // The key: every file of the case as written, and the OpenFOAM version.
+    let mut key = String::new();
+    for f in [
+        "system/blockMeshDict",
+        "system/setFieldsDict",
+        "system/controlDict",
+        "system/fvSchemes",
+        "system/fvSolution",
+        "constant/transportProperties",
+        "constant/g",
+        "0/U",
+        "0/p_rgh",
+        "0/alpha.water",
+    ] {
+        key.push_str(&std::fs::read_to_string(dir.join(f))?);
+    }
+    let info = peers::find(Peer::OpenFoam);
+    let version = info.package_version.clone().unwrap_or_default();
+    let file = cache::path_for(
+        &cache::cache_dir().join("peers"),
+        &format!("fig3-{size}-openfoam"),
+        &(&key, &version),
+    )?;
+    if let Some(r) = cache::load::<FoamResult>(&file).filter(|_| !fresh) {
+        return Ok(Some(r));
+    }
+    if !compute {
+        return Ok(None);
+    }
+    if !info.available() {
+        anyhow::bail!(peers::missing(Peer::OpenFoam));
+    }
+    let (nx, ny) = openfoam::grid(&cb.config);
+    let dx = cb.config.dx;
+    eprintln!("peers: OpenFOAM interFoam on Figure 3 `{size}` ({nx} × {ny} cells)");
+    let run = openfoam::run(&dir, nx * ny)?;
+    let times = sample_times(b, until);
+    let mut samples = Vec::new();
+    let mut profile0 = None;
+    for (t, tdir) in openfoam::times(&dir) {
+        let phi = openfoam::read_scalar_field(&tdir.join("alpha.water"), nx * ny)?;
+        let f = GridField {
+            phi: &phi,
+            nx,
+            nz: ny,
+            dx,
+            dz: dx,
+            x0: 0.0,
+            z0: 0.0,
+        };
+        let (member, stray) = grid_body(&f, 0.01);
+        let cols = Profile::empty(0.0, nx as f64 * dx, b.column);
+        let profile = grid_profile(&f, &member, &cols);
+        if t.abs() < 1e-12 {
+            profile0 = Some(profile.clone());
+        } else if let Some(&st) = times.iter().find(|&&s| (s - t).abs() < 1e-6) {
+            samples.push(Sample {
+                time: st,
+                profile,
+                stray,
+                kinetic: f64::NAN,
+            });
+        }
+    }
+    let r = FoamResult {
+        run,
+        grid: [nx, ny],
+        dx,
+        profile0: profile0.context("interFoam wrote no t = 0 field")?,
+        samples,
+        notes,
+    };
+    cache::store(&file, &r)?;
+    Ok(Some(r))
+}
+
+/// The OpenFOAM section: interFoam against the CIP, the same scores as DEM against CIP.
+pub fn foam_markdown(
+    foam: Option<&FoamResult>,
+    missing: Option<&str>,
+    cip: &CipRun,
+    times: &[f64],
+    h_f: f64,
+) -> anyhow::Result<String> {
+    let mut m = String::new();
+    writeln!(m, "## Peers: OpenFOAM interFoam beside the CIP\n")?;
+    let Some(f) = foam else {
+        writeln!(
+            m,
+            "{}\n",
+            missing.unwrap_or(
+                "No OpenFOAM run in the cache for this size: `harness fig3 --peers` runs it."
+            )
+        )?;
+        return Ok(m);
+    };
+    writeln!(m, "The CIP scene of this report (same grid, material, air and initial block) as an OpenFOAM {} \
+        `interFoam` case (VOF, Herschel–Bulkley; `harness/src/peers/openfoam.rs`), its α field read back into the same \
+        profile code. Scores: interFoam (A) against the CIP (B), as DEM against CIP above.\n", f.run.version)?;
+    for n in &f.notes {
+        writeln!(m, "- {n}")?;
+    }
+    writeln!(m, "\n| t (s) | interFoam front (m) | CIP front (m) | front advance error | profile error | IoU of the changed region |\n|---|---|---|---|---|---|")?;
+    for &t in times {
+        let a = sample_at(&f.samples, t)?;
+        let c = sample_at(&cip.samples, t)?;
+        let s = scores(&a.profile, &c.profile, &f.profile0, &cip.profile0, h_f);
+        writeln!(
+            m,
+            "| {t:.2} | {} | {} | {:.1} % | {:.3} | {:.3} |",
+            front(&s, true),
+            front(&s, false),
+            100.0 * s.front_advance_error,
+            s.profile_error,
+            s.iou_changed
+        )?;
+    }
+    let cip_steps_per_s = cip.wall.1 / (cip.grid[0] * cip.grid[1]) as f64;
+    writeln!(
+        m,
+        "\n| solver | cells | time steps to t = {:.1} s | wall (s) | cell-steps/s | wall per simulated second (s) |\n|---|---|---|---|---|---|",
+        times.last().copied().unwrap_or(0.0)
+    )?;
+    let t_end = times.last().copied().unwrap_or(1.0).max(1e-12);
+    writeln!(
+        m,
+        "| geoflow CIP | {} × {} | {:.0} | {:.1} | {:.3e} | {:.1} |",
+        cip.grid[0],
+        cip.grid[1],
+        cip.wall.0 * cip_steps_per_s,
+        cip.wall.0,
+        cip.wall.1,
+        cip.wall.0 / t_end
+    )?;
+    writeln!(
+        m,
+        "| OpenFOAM interFoam (serial) | {} × {} | {} | {:.1} | {:.3e} | {:.1} |",
+        f.grid[0],
+        f.grid[1],
+        f.run.steps,
+        f.run.wall_seconds,
+        f.run.rate(),
+        f.run.wall_seconds / t_end
+    )?;
     writeln!(m)?;
     Ok(m)
 }

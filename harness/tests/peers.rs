@@ -103,3 +103,68 @@ fn liggghts_column_final_diameter_within_5_percent() {
     );
     assert!(p.geoflow.at_rest == Some(true), "set 2 comes to rest");
 }
+
+/// The Figure 3 DEM block (`ci` size) in LAMMPS without cohesion, beside geoflow on the same
+/// cohesionless scene and packing: the changed regions of the two codes overlap (IoU ≥ 0.9) and
+/// their front advances agree within 10 % at every snapshot time. Measured: IoU 1.000 / 1.000 /
+/// 0.978 and front advance error 0 / 0 / 2.7 % at 0.1 / 0.5 / 1.0 s; the bands are ~4× the
+/// measured differences, which grow from round-off through the collisions; a wrong drag
+/// coefficient (`fix viscous`) or a lost wall moves the 1 s front by metres (the drag rate is
+/// 3 /s at d = 0.25 m). Cost: ~3,300 discs × 2,000 steps per code, a few seconds.
+#[test]
+fn lammps_fig3_block_matches_geoflow_without_cohesion() {
+    if !peers::find(Peer::Lammps).available() {
+        assert!(!required(Peer::Lammps), "{}", peers::missing(Peer::Lammps));
+        eprintln!("skipped: {}", peers::missing(Peer::Lammps));
+        return;
+    }
+    let b = harness::fig3::load_benchmark().expect("fig3.toml");
+    let (dp, _) = harness::fig3::default_params(&b).expect("params");
+    let out = std::env::temp_dir().join(format!("geoflow-fig3-peers-{}", std::process::id()));
+    let pair = harness::fig3_peers::run(&b, "ci", 1.0, &dp, &out, false, true, true)
+        .expect("runs")
+        .expect("computed");
+    let _ = std::fs::remove_dir_all(&out);
+    for t in [0.1, 0.5, 1.0] {
+        let l = harness::fig3::sample_at(&pair.lammps.samples, t).expect("LAMMPS sample");
+        let s = pair
+            .geoflow
+            .scores_against(&l.profile, &pair.lammps.profile0, t, b.h_f)
+            .expect("scores");
+        assert!(s.iou_changed >= 0.9, "t = {t}: {s:?}");
+        assert!(s.front_advance_error <= 0.1, "t = {t}: {s:?}");
+    }
+}
+
+/// The Figure 3 CIP scene (`ci` size, 0.25 m cells) in OpenFOAM interFoam against geoflow's
+/// CIP: two solvers of the same Bingham two-phase problem (different advection: MULES vs CSL2,
+/// open vs closed top). At 1.0 s: front advance error ≤ 20 % and IoU of the changed region ≥ 0.7.
+/// Measured 8.8 % and 0.868 (0.5 s: 9.1 %, 0.717); the front bands are twice the measured
+/// difference, which is one or two 0.25 m profile columns. Needs `openfoam` (not installed by
+/// CI: 100 MB); skipped without it unless `GEOFLOW_REQUIRE_PEERS` names it. Cost: ~10 s CIP,
+/// ~10 s interFoam.
+#[test]
+fn openfoam_fig3_matches_cip() {
+    if !peers::find(Peer::OpenFoam).available() {
+        assert!(
+            !required(Peer::OpenFoam),
+            "{}",
+            peers::missing(Peer::OpenFoam)
+        );
+        eprintln!("skipped: {}", peers::missing(Peer::OpenFoam));
+        return;
+    }
+    let b = harness::fig3::load_benchmark().expect("fig3.toml");
+    let (_, cp) = harness::fig3::default_params(&b).expect("params");
+    let cip = harness::fig3::run_cip(&b, "ci", 1.0, &cp, false, &[], &mut |_| Ok(())).expect("CIP");
+    let out = std::env::temp_dir().join(format!("geoflow-foam-peers-{}", std::process::id()));
+    let foam = harness::fig3_peers::run_openfoam(&b, "ci", 1.0, &cp, &out, true, true)
+        .expect("runs")
+        .expect("computed");
+    let _ = std::fs::remove_dir_all(&out);
+    let a = harness::fig3::sample_at(&foam.samples, 1.0).expect("interFoam at 1 s");
+    let c = harness::fig3::sample_at(&cip.samples, 1.0).expect("CIP at 1 s");
+    let s = harness::metrics::scores(&a.profile, &c.profile, &foam.profile0, &cip.profile0, b.h_f);
+    assert!(s.front_advance_error <= 0.2, "{s:?}");
+    assert!(s.iou_changed >= 0.7, "{s:?}");
+}

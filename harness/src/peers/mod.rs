@@ -14,6 +14,7 @@
 
 pub mod lammps;
 pub mod liggghts;
+pub mod openfoam;
 
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
