@@ -191,8 +191,15 @@ pub struct Sample {
     pub profile: Profile,
     /// Outside the body: DEM particles (a count), CIP material (a fraction).
     pub stray: f64,
-    /// Kinetic energy over the initial potential energy above the floor.
+    /// Kinetic energy over the initial potential energy above the floor; NaN where not
+    /// measured (a peer's dump), which JSON stores as `null`.
+    #[serde(deserialize_with = "nan_if_null")]
     pub kinetic: f64,
+}
+
+/// JSON has no NaN: serde_json writes it as `null`; read `null` back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// One DEM run: what the scores and the reports need (cached by the sweep).
@@ -732,6 +739,47 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     )?;
     cpvd.write(&vtk_dir.join("cip.pvd"))?;
 
+    // Peers (LAMMPS for the DEM block, interFoam for the CIP scene): run with --peers, else
+    // from the cache; their profiles are drawn in the panels and scored in the report.
+    let (pair, missing, foam, foam_missing) = if opts.no_gravity {
+        (None, None, None, None)
+    } else {
+        let (pair, missing) = match crate::fig3_peers::run(
+            &b,
+            &opts.size,
+            opts.until,
+            &dp,
+            &opts.out_dir.join("peers"),
+            opts.progress,
+            opts.peers,
+            false,
+        ) {
+            Ok(p) => (p, None),
+            Err(e) => {
+                eprintln!("peers: {e:#}");
+                (
+                    None,
+                    Some(format!("The LAMMPS comparison did not run: {e:#}")),
+                )
+            }
+        };
+        let (foam, foam_missing) = match crate::fig3_peers::run_openfoam(
+            &b,
+            &opts.size,
+            opts.until,
+            &cp,
+            &opts.out_dir.join("peers"),
+            opts.peers,
+            false,
+        ) {
+            Ok(f) => (f, None),
+            Err(e) => {
+                eprintln!("peers: {e:#}");
+                (None, Some(format!("The OpenFOAM run did not run: {e:#}")))
+            }
+        };
+        (pair, missing, foam, foam_missing)
+    };
     // Scores and figure.
     let mut snapshots = Vec::new();
     let mut panels = Vec::new();
@@ -751,12 +799,27 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
                     s.iou_changed
                 ),
                 particles: dem_parts[k].clone(),
-                lines: vec![(
-                    "CIP free surface (∫φ dy)".into(),
-                    (0..fine.h.len())
-                        .map(|c| (fine.centre(c), fine.h[c]))
-                        .collect(),
-                )],
+                lines: {
+                    let mut l = vec![(
+                        "CIP free surface (∫φ dy)".to_string(),
+                        (0..fine.h.len())
+                            .map(|c| (fine.centre(c), fine.h[c]))
+                            .collect::<Vec<_>>(),
+                    )];
+                    let line = |p: &Profile| -> Vec<(f64, f64)> {
+                        (0..p.h.len()).map(|c| (p.centre(c), p.h[c])).collect()
+                    };
+                    if let Some(f) = foam.as_ref().and_then(|f| sample_at(&f.samples, t).ok()) {
+                        l.push(("OpenFOAM interFoam (∫α dy)".into(), line(&f.profile)));
+                    }
+                    if let Some(q) = pair
+                        .as_ref()
+                        .and_then(|q| sample_at(&q.lammps.samples, t).ok())
+                    {
+                        l.push(("LAMMPS, no cohesion (body height)".into(), line(&q.profile)));
+                    }
+                    l
+                },
                 x: (0.0, 35.0),
                 y: (0.0, 12.0),
             });
@@ -788,42 +851,8 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     };
     std::fs::create_dir_all(&opts.report_dir)?;
     if !opts.no_gravity {
-        let (pair, missing) = match crate::fig3_peers::run(
-            &b,
-            &opts.size,
-            opts.until,
-            &dp,
-            &opts.out_dir.join("peers"),
-            opts.progress,
-            opts.peers,
-            false,
-        ) {
-            Ok(p) => (p, None),
-            Err(e) => {
-                eprintln!("peers: {e:#}");
-                (
-                    None,
-                    Some(format!("The LAMMPS comparison did not run: {e:#}")),
-                )
-            }
-        };
         let mut peers_md =
             crate::fig3_peers::markdown(pair.as_ref(), missing.as_deref(), &cip, &times, b.h_f)?;
-        let (foam, foam_missing) = match crate::fig3_peers::run_openfoam(
-            &b,
-            &opts.size,
-            opts.until,
-            &cp,
-            &opts.out_dir.join("peers"),
-            opts.peers,
-            false,
-        ) {
-            Ok(f) => (f, None),
-            Err(e) => {
-                eprintln!("peers: {e:#}");
-                (None, Some(format!("The OpenFOAM run did not run: {e:#}")))
-            }
-        };
         peers_md.push_str(&crate::fig3_peers::foam_markdown(
             foam.as_ref(),
             foam_missing.as_deref(),

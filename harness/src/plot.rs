@@ -16,7 +16,7 @@ pub struct ProfilePanel {
     pub title: String,
     /// Particles as (x, y, radius) in metres.
     pub particles: Vec<[f64; 3]>,
-    /// Lines as (label, polyline) — drawn black, solid for the first, dashed-looking grey after.
+    /// Lines as (label, polyline) — drawn black for the first, then blue, green, grey.
     pub lines: Vec<(String, Vec<(f64, f64)>)>,
     /// x range (m).
     pub x: (f64, f64),
@@ -84,7 +84,13 @@ where
             }))
             .map_err(|e| anyhow::anyhow!("{e:?}"))?;
         for (k, (label, line)) in p.lines.iter().enumerate() {
-            let color = if k == 0 { BLACK } else { RGBColor(90, 90, 90) };
+            // Black (the reference), then blue and green (the peers' surfaces).
+            let color = [
+                BLACK,
+                RGBColor(30, 90, 220),
+                RGBColor(20, 150, 60),
+                RGBColor(90, 90, 90),
+            ][k.min(3)];
             chart
                 .draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(2)))
                 .map_err(|e| anyhow::anyhow!("{e:?}"))?
