@@ -50,6 +50,10 @@ pub struct NeighborList<const D: usize> {
     pub x_build: Vec<Vect<D>>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Wall seconds spent in the rebuild checks and rebuilds so far (a cost measurement for
+    /// `harness bench`; not part of the state: not saved, not compared).
+    #[serde(skip)]
+    pub search_seconds: f64,
 }
 
 impl<const D: usize> NeighborList<D> {

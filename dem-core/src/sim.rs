@@ -331,12 +331,14 @@ impl<const D: usize> Simulation<D> {
             self.step += 1;
             self.time += dt;
             self.account_removed_walls(t_old);
+            let search = std::time::Instant::now();
             if self.neighbors.needs_rebuild(&self.particles.x) {
                 // The cell grid needs a finite bounding box: a state that blew up since the
                 // last check is reported here rather than binned.
                 self.check_binnable()?;
                 self.rebuild();
             }
+            self.neighbors.search_seconds += search.elapsed().as_secs_f64();
             self.compute_forces::<C, R, Dm, G, DR>(slots, true);
             self.final_integrate();
             if self.config.check_every > 0 && self.step.is_multiple_of(self.config.check_every) {

@@ -1,96 +1,228 @@
-//! `harness bench`: particle-steps per second of the DEM step loop on a settled packing, for
-//! each thread count, from the same settled state (loaded from the packing cache after the
-//! first run). Reported with the machine and the neighbour-list builds, never asserted in tests.
+//! `harness bench`: throughput of whole time steps — particle-steps per second of the DEM step
+//! loop, cell-steps per second of the CIP step — for each thread count, from the same state.
+//! Never asserted in tests (speed is a measurement, not a test).
 //!
-//! With `--peers` the same settled packing, contact law, walls, dt and skin run in LAMMPS
-//! (`peers/lammps.rs`: `gran/hertz/history`, `neigh_modify delay 0 every 1 check yes`) with as
-//! many MPI processes as geoflow has threads, alternating geoflow, LAMMPS, geoflow, LAMMPS so
-//! that drift of the machine hits both; each code's better run of the two is reported (LAMMPS:
-//! its own "Loop time", setup excluded, as geoflow's timing excludes its set-up and warm-up), with
-//! the ratio and the 1-minute load average before and after each run (a run that starts with a
-//! load above 0.5 per core not its own is marked as taken on a loaded machine).
+//! Without `--scene`, the documented workloads of `data/benchmarks/bench.toml` (issue 9):
+//! (a) settled 3D packings of 15k and 50k spheres at rest, (b) the 50k packing collapsing (its
+//! side walls removed at t = 0), (c) the 2D Figure 3 block at paper resolution, (d) the CIP
+//! 50 × 20 m grid at 0.1 and 0.05 m. With `--scene NAME` one DEM scene (a packing settled once,
+//! then cached).
+//!
+//! Each row gives the particles or cells, steps, wall seconds, the rate, the parallel efficiency
+//! against the 1-thread row, the neighbour-search share of the DEM time (rebuild checks and
+//! rebuilds, `NeighborList::search_seconds`), the CIP's mean pressure and viscous iterations per
+//! step, the process's peak resident memory after the workload (`VmHWM`: monotone over the
+//! invocation, so a workload's own peak is at most that) and the 1-minute load average before and
+//! after (marked "loaded" when it starts above 0.5 per core).
+//!
+//! With `--peers` the DEM workloads marked `peers` run in LAMMPS too (`peers/lammps.rs`:
+//! `gran/hertz/history`, same packing, law, walls, dt, skin, `neigh_modify delay 0 every 1 check
+//! yes`) with as many MPI processes as geoflow has threads, alternating geoflow, LAMMPS, geoflow,
+//! LAMMPS so that drift of the machine hits both; each code's better run of the two is reported
+//! (LAMMPS: its own "Loop time", setup excluded, as geoflow's timing excludes its set-up and a
+//! 10-step warm-up), with the ratio.
 
 use crate::run::{machine, prepare, resolve_scene, version};
 use crate::scene::Scene;
 use anyhow::Context;
+use dem_core::walls::WallShape;
+use dem_core::Simulation;
+use serde::Deserialize;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Runs the benchmark and prints (and optionally writes) the table.
-pub fn bench(
-    scene: &str,
-    steps: u64,
-    threads: &[usize],
-    report: Option<&Path>,
-    peers: bool,
-) -> anyhow::Result<()> {
-    let path = resolve_scene(scene)?;
-    let (sc, text) = Scene::load(&path)?;
-    if sc.dim(&text, &path)? != 3 {
-        anyhow::bail!("the bench scene must be 3D");
-    }
-    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let counts: Vec<usize> = if threads.is_empty() {
-        if all > 1 {
-            vec![1, all]
-        } else {
-            vec![1]
-        }
-    } else {
+/// One workload of `data/benchmarks/bench.toml`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Workload {
+    /// Short name (the report's row label).
+    pub name: String,
+    /// What it measures.
+    pub description: String,
+    /// Scene (a name under data/scenes/ or a path).
+    pub scene: String,
+    /// Steps timed per thread count.
+    pub steps: u64,
+    /// DEM: remove every wall but the floor at t = 0 (the packing collapses).
+    #[serde(default)]
+    pub collapse: bool,
+    /// DEM: skip the scene's settling (time the state as generated).
+    #[serde(default)]
+    pub unsettled: bool,
+    /// CIP: cell size override (m).
+    #[serde(default)]
+    pub dx: Option<f64>,
+    /// Run in LAMMPS too with `--peers`.
+    #[serde(default)]
+    pub peers: bool,
+}
+
+/// `data/benchmarks/bench.toml`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Suite {
+    /// Workloads in report order.
+    pub workload: Vec<Workload>,
+}
+
+/// The 1-minute load average (`/proc/loadavg`), NaN where unreadable.
+pub fn load_average() -> f64 {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(f64::NAN)
+}
+
+/// The process's peak resident set (`VmHWM`, MiB), NaN where unreadable.
+pub fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+fn counts(threads: &[usize]) -> Vec<usize> {
+    let all = cores();
+    if !threads.is_empty() {
         threads.to_vec()
+    } else if all > 1 {
+        vec![1, all]
+    } else {
+        vec![1]
+    }
+}
+
+fn loaded(l: f64) -> &'static str {
+    if l > 0.5 * cores() as f64 {
+        " (loaded)"
+    } else {
+        ""
+    }
+}
+
+const HEADER: &str = "| workload | code | threads / procs | particles or cells | steps | wall s | rate (per s) | parallel efficiency | neighbour share | pressure / viscous iterations per step | peak RSS (MiB) | load before → after |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+
+/// geoflow's better timing of one thread count.
+struct Timed {
+    wall: f64,
+    rate: f64,
+    share: f64,
+    builds: u64,
+    load: (f64, f64),
+}
+
+/// Rows, notes and geoflow/LAMMPS ratios of one DEM workload.
+#[allow(clippy::too_many_arguments)]
+fn dem_rows<const D: usize>(
+    label: &str,
+    sc: &Scene,
+    text: &str,
+    path: &Path,
+    steps: u64,
+    counts: &[usize],
+    collapse: bool,
+    unsettled: bool,
+    peers: bool,
+    table: &mut String,
+    notes: &mut Vec<String>,
+    ratios: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    let (mut base, _built, _) = if unsettled {
+        let mut built = sc.build::<D>(text, path)?;
+        let parts = std::mem::take(&mut built.particles);
+        let sim = Simulation::new(built.config.clone(), parts, built.walls.clone())?;
+        (sim, built, None)
+    } else {
+        eprintln!(
+            "{label}: preparing {} (settled once, then cached)",
+            path.display()
+        );
+        prepare::<D>(sc, text, path, true)?
     };
-    eprintln!(
-        "preparing the packing of {} (settled once, then cached)",
-        path.display()
-    );
-    let (base, _built, _) = prepare::<3>(&sc, &text, &path, true)?;
+    if collapse {
+        let up = |s: &WallShape<D>| match s {
+            WallShape::Plane { normal, .. } => normal[D - 1] > 0.999,
+            WallShape::Cylinder { .. } => false,
+        };
+        for w in &mut base.walls {
+            if !up(&w.shape) {
+                w.remove_at = Some(base.time);
+            }
+        }
+    }
     let n = base.particles.len();
-    let mut table = String::new();
-    writeln!(table, "| code | threads / procs | particles | steps | wall s | particle-steps/s | parallel efficiency | list builds | load before → after |")?;
-    writeln!(table, "|---|---|---|---|---|---|---|---|---|")?;
     let lammps = peers && crate::peers::find(crate::peers::Peer::Lammps).available();
-    let mut notes = Vec::new();
     if peers && !lammps {
         notes.push(crate::peers::missing(crate::peers::Peer::Lammps));
     }
     let tmp = std::env::temp_dir().join(format!("geoflow-bench-{}", std::process::id()));
-    let mut single = None;
-    let mut single_peer = None;
-    let mut ratios = Vec::new();
-    for &t in &counts {
+    let dom = &sc.domain;
+    let corner = |v: &[crate::units::Length], z: f64| -> [f64; 3] {
+        [v[0].0, v[1].0, v.get(2).map_or(z, |l| l.0)]
+    };
+    let rmax = base.particles.max_radius();
+    let (lo, hi) = (
+        corner(dom.lo.get_ref(), -2.0 * rmax),
+        corner(dom.hi.get_ref(), 2.0 * rmax),
+    );
+    let mut single: Option<f64> = None;
+    let mut single_peer: Option<f64> = None;
+    for &t in counts {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
             .context("thread pool")?;
         let rounds = if lammps { 2 } else { 1 };
-        let mut best: Option<(f64, f64, u64, (f64, f64))> = None;
+        let mut best: Option<Timed> = None;
         let mut best_peer: Option<(f64, f64, (f64, f64))> = None;
         for _ in 0..rounds {
             let mut sim = base.clone();
             let l0 = load_average();
-            let (wall, builds) = pool.install(|| -> anyhow::Result<(f64, u64)> {
+            let (wall, search, builds) = pool.install(|| -> anyhow::Result<(f64, f64, u64)> {
                 sim.setup();
                 sim.run(10)?; // warm-up: first list build and allocations
                 let b0 = sim.neighbors.builds;
+                let s0 = sim.neighbors.search_seconds;
                 let start = Instant::now();
                 sim.run(steps)?;
-                Ok((start.elapsed().as_secs_f64(), sim.neighbors.builds - b0))
+                Ok((
+                    start.elapsed().as_secs_f64(),
+                    sim.neighbors.search_seconds - s0,
+                    sim.neighbors.builds - b0,
+                ))
             })?;
             let rate = n as f64 * steps as f64 / wall;
-            if best.is_none_or(|b| rate > b.1) {
-                best = Some((wall, rate, builds, (l0, load_average())));
+            if best.as_ref().is_none_or(|b| rate > b.rate) {
+                best = Some(Timed {
+                    wall,
+                    rate,
+                    share: search / wall,
+                    builds,
+                    load: (l0, load_average()),
+                });
             }
-            eprintln!("geoflow, {t} threads: {rate:.3e} particle-steps/s");
+            eprintln!("{label}: geoflow, {t} threads: {rate:.3e} particle-steps/s");
             if lammps {
+                // LAMMPS starts from the state after geoflow's warm-up-free setup: the same
+                // particles, walls (removed ones left out) and law.
                 let case = crate::peers::DemCase {
                     name: "bench".into(),
                     sim: &base,
-                    lo: bounds(&sc, 0),
-                    hi: bounds(&sc, 1),
-                    duration: steps as f64 * base.config.dt,
+                    lo,
+                    hi,
+                    duration: (steps + 10) as f64 * base.config.dt,
                     // Only the set-up frame: output is not part of the timed loop.
-                    dump_every: steps + 1,
+                    dump_every: steps + 11,
                 };
                 let tr = crate::peers::lammps::translate(&case)?;
                 notes.extend(tr.notes.iter().cloned());
@@ -108,93 +240,262 @@ pub fn bench(
                     best_peer = Some((wall, rate, (l0, load_average())));
                 }
                 eprintln!(
-                    "LAMMPS {}, {t} procs: {rate:.3e} particle-steps/s",
+                    "{label}: LAMMPS {}, {t} procs: {rate:.3e} particle-steps/s",
                     r.version
                 );
             }
         }
-        let (wall, rate, builds, (la, lb)) = best.context("no run")?;
-        let eff = match single {
-            None => {
-                single = Some(rate);
-                1.0
-            }
-            Some(r1) => rate / (r1 * t as f64),
-        };
-        let loaded = |l: f64| {
-            if l > 0.5 * all as f64 {
-                " (loaded)"
-            } else {
-                ""
-            }
-        };
+        let Timed {
+            wall,
+            rate,
+            share,
+            builds,
+            load: (la, lb),
+        } = best.context("no run")?;
+        let eff = single.map_or(1.0, |r1| rate / (r1 * t as f64));
+        single.get_or_insert(rate);
         writeln!(
             table,
-            "| geoflow | {t} | {n} | {steps} | {wall:.2} | {rate:.3e} | {eff:.2} | {builds} | {la:.2} → {lb:.2}{} |",
+            "| {label} | geoflow | {t} | {n} | {steps} | {wall:.2} | {rate:.3e} p-steps | {eff:.2} | {:.1} % ({builds} builds) | – | {:.0} | {la:.2} → {lb:.2}{} |",
+            100.0 * share,
+            peak_rss_mib(),
             loaded(la)
         )?;
         if let Some((pw, pr, (pa, pb))) = best_peer {
-            let eff = match single_peer {
-                None => {
-                    single_peer = Some(pr);
-                    1.0
-                }
-                Some(r1) => pr / (r1 * t as f64),
-            };
+            let eff = single_peer.map_or(1.0, |r1| pr / (r1 * t as f64));
+            single_peer.get_or_insert(pr);
             writeln!(
                 table,
-                "| LAMMPS | {t} | {n} | {steps} | {pw:.2} | {pr:.3e} | {eff:.2} | – | {pa:.2} → {pb:.2}{} |",
+                "| {label} | LAMMPS | {t} | {n} | {steps} | {pw:.2} | {pr:.3e} p-steps | {eff:.2} | – | – | – | {pa:.2} → {pb:.2}{} |",
                 loaded(pa)
             )?;
-            ratios.push((t, rate / pr));
+            ratios.push(format!(
+                "{label}: geoflow / LAMMPS at {t} thread(s) / process(es): **{:.2}×**",
+                rate / pr
+            ));
         }
     }
     let _ = std::fs::remove_dir_all(&tmp);
-    if !ratios.is_empty() {
-        writeln!(table)?;
-        for (t, r) in &ratios {
-            writeln!(
-                table,
-                "geoflow / LAMMPS at {t} thread(s) / process(es): **{r:.2}×**"
-            )?;
+    Ok(())
+}
+
+/// Rows of one CIP workload.
+fn cip_rows(
+    label: &str,
+    path: &Path,
+    dx: Option<f64>,
+    steps: u64,
+    counts: &[usize],
+    table: &mut String,
+) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(path)?;
+    let text = match dx {
+        Some(dx) => {
+            let mut t: toml::Table = text.parse()?;
+            crate::scene::set_key(&mut t, &["domain", "dx"], dx.into())?;
+            toml::to_string(&t)?
         }
-    }
-    notes.sort();
-    notes.dedup();
-    for n in &notes {
-        writeln!(table, "\n- {n}")?;
-    }
-    let header = format!(
-        "# harness bench\n\nScene `{}` ({}), dt = {:.1e} s, skin = {:.2e} m. Machine: {}. {}.\n\n",
-        sc.name,
-        sc.description,
-        base.config.dt,
-        base.config.skin,
-        machine(),
-        version()
-    );
-    println!("{header}{table}");
-    if let Some(r) = report {
-        crate::run::write_text(r, &format!("{header}{table}"))?;
+        None => text,
+    };
+    let cs = crate::cip_run::CipScene::parse(&text, path)?;
+    let cb = cs.build(&text, path)?;
+    let base = cip_reference::Cip::with_rectangles(cb.config.clone(), &cb.rects)?;
+    let g = base.grid();
+    let cells = g.nx * g.ny;
+    let mut single: Option<f64> = None;
+    for &t in counts {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .context("thread pool")?;
+        let mut cip = base.clone();
+        let l0 = load_average();
+        let (wall, pit, vit) = pool.install(|| -> anyhow::Result<(f64, usize, usize)> {
+            for _ in 0..2 {
+                cip.step()?; // warm-up
+            }
+            let start = Instant::now();
+            let (mut p, mut v) = (0, 0);
+            for _ in 0..steps {
+                let s = cip.step()?;
+                p += s.pressure_iterations;
+                v += s.viscous_iterations;
+            }
+            Ok((start.elapsed().as_secs_f64(), p, v))
+        })?;
+        let rate = cells as f64 * steps as f64 / wall;
+        let eff = single.map_or(1.0, |r1| rate / (r1 * t as f64));
+        single.get_or_insert(rate);
+        let lb = load_average();
+        writeln!(
+            table,
+            "| {label} | geoflow CIP | {t} | {} × {} = {cells} | {steps} | {wall:.2} | {rate:.3e} cell-steps | {eff:.2} | – | {:.1} / {:.1} | {:.0} | {l0:.2} → {lb:.2}{} |",
+            g.nx,
+            g.ny,
+            pit as f64 / steps as f64,
+            vit as f64 / steps as f64,
+            peak_rss_mib(),
+            loaded(l0)
+        )?;
+        eprintln!("{label}: CIP, {t} threads: {rate:.3e} cell-steps/s");
     }
     Ok(())
 }
 
-/// The 1-minute load average (`/proc/loadavg`), NaN where unreadable.
-pub fn load_average() -> f64 {
-    std::fs::read_to_string("/proc/loadavg")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
-        .unwrap_or(f64::NAN)
+fn finish(
+    title: &str,
+    table: &str,
+    notes: &[String],
+    ratios: &[String],
+    report: Option<&Path>,
+) -> anyhow::Result<()> {
+    let mut out = format!(
+        "# harness bench\n\n{title} Machine: {}. {}. Generated by `harness bench`; do not edit by hand.\n\n{HEADER}{table}",
+        machine(),
+        version()
+    );
+    if !ratios.is_empty() {
+        out.push('\n');
+        for r in ratios {
+            let _ = writeln!(out, "- {r}");
+        }
+    }
+    let mut notes = notes.to_vec();
+    notes.sort();
+    notes.dedup();
+    if !notes.is_empty() {
+        out.push_str("\nNotes:\n\n");
+        for n in &notes {
+            let _ = writeln!(out, "- {n}");
+        }
+    }
+    println!("{out}");
+    if let Some(r) = report {
+        crate::run::write_text(r, &out)?;
+    }
+    Ok(())
 }
 
-/// Corner `k` (0: lo, 1: hi) of the scene's domain, in metres.
-fn bounds(sc: &Scene, k: usize) -> [f64; 3] {
-    let d = &sc.domain;
-    let v = if k == 0 {
-        d.lo.get_ref()
+/// One DEM scene (3D or 2D), settled once then cached: prints and optionally writes the table.
+///
+/// # Errors
+///
+/// The scene failing to load, settle or run; a peer run failing.
+pub fn bench(
+    scene: &str,
+    steps: u64,
+    threads: &[usize],
+    report: Option<&Path>,
+    peers: bool,
+) -> anyhow::Result<()> {
+    let path = resolve_scene(scene)?;
+    let (sc, text) = Scene::load(&path)?;
+    let counts = counts(threads);
+    let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
+    let label = sc.name.clone();
+    match sc.dim(&text, &path)? {
+        2 => dem_rows::<2>(
+            &label,
+            &sc,
+            &text,
+            &path,
+            steps,
+            &counts,
+            false,
+            false,
+            peers,
+            &mut table,
+            &mut notes,
+            &mut ratios,
+        )?,
+        _ => dem_rows::<3>(
+            &label,
+            &sc,
+            &text,
+            &path,
+            steps,
+            &counts,
+            false,
+            false,
+            peers,
+            &mut table,
+            &mut notes,
+            &mut ratios,
+        )?,
+    }
+    let title = format!("Scene `{}` ({}).", sc.name, sc.description);
+    finish(&title, &table, &notes, &ratios, report)
+}
+
+/// The workloads of `data/benchmarks/bench.toml` (or `only` of them, by name).
+///
+/// # Errors
+///
+/// The suite file unreadable, a workload failing.
+pub fn suite(
+    threads: &[usize],
+    only: &[String],
+    report: Option<&Path>,
+    peers: bool,
+) -> anyhow::Result<()> {
+    let root = if Path::new("data/benchmarks/bench.toml").exists() {
+        PathBuf::from(".")
     } else {
-        d.hi.get_ref()
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
     };
-    [v[0].0, v[1].0, v.get(2).map_or(0.0, |l| l.0)]
+    let file = root.join("data/benchmarks/bench.toml");
+    let text =
+        std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
+    let s: Suite = toml::from_str(&text).with_context(|| format!("in {}", file.display()))?;
+    let counts = counts(threads);
+    let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
+    let mut list = String::new();
+    for w in &s.workload {
+        if !only.is_empty() && !only.contains(&w.name) {
+            continue;
+        }
+        let _ = writeln!(
+            list,
+            "- `{}`: {} (scene `{}`, {} steps)",
+            w.name, w.description, w.scene, w.steps
+        );
+        let path = resolve_scene(&w.scene)?;
+        if let Some(dx) = w.dx {
+            cip_rows(&w.name, &path, Some(dx), w.steps, &counts, &mut table)?;
+            continue;
+        }
+        let (sc, stext) = Scene::load(&path)?;
+        match sc.dim(&stext, &path)? {
+            2 => dem_rows::<2>(
+                &w.name,
+                &sc,
+                &stext,
+                &path,
+                w.steps,
+                &counts,
+                w.collapse,
+                w.unsettled,
+                peers && w.peers,
+                &mut table,
+                &mut notes,
+                &mut ratios,
+            )?,
+            _ => dem_rows::<3>(
+                &w.name,
+                &sc,
+                &stext,
+                &path,
+                w.steps,
+                &counts,
+                w.collapse,
+                w.unsettled,
+                peers && w.peers,
+                &mut table,
+                &mut notes,
+                &mut ratios,
+            )?,
+        }
+    }
+    let title = format!("Workloads of `data/benchmarks/bench.toml`:\n\n{list}\n");
+    finish(&title, &table, &notes, &ratios, report)
 }

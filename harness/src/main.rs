@@ -149,14 +149,18 @@ enum Command {
         #[arg(long, default_value = "reports/stability.md")]
         report: PathBuf,
     },
-    /// Particle-steps per second of the DEM step on a settled 3D packing, 1 thread and all.
+    /// Throughput of whole steps: the workloads of data/benchmarks/bench.toml (or one DEM
+    /// scene), 1 thread and all, optionally beside LAMMPS.
     Bench {
-        /// Scene that defines the packing.
-        #[arg(long, default_value = "bench-packing")]
-        scene: String,
-        /// Steps timed per thread count.
+        /// One DEM scene instead of the suite (a name under data/scenes/ or a file).
+        #[arg(long)]
+        scene: Option<String>,
+        /// With --scene: steps timed per thread count (the suite's workloads give their own).
         #[arg(long, default_value_t = 1000)]
         steps: u64,
+        /// Only these workloads of the suite (by name).
+        #[arg(long, value_delimiter = ',')]
+        workload: Vec<String>,
         /// Thread counts to time (default: 1 and all cores).
         #[arg(long, value_delimiter = ',')]
         threads: Vec<usize>,
@@ -479,12 +483,14 @@ fn main() -> Result<()> {
         Command::Bench {
             scene,
             steps,
+            workload,
             threads,
             report,
             peers,
-        } => {
-            bench::bench(&scene, steps, &threads, report.as_deref(), peers)?;
-        }
+        } => match scene {
+            Some(scene) => bench::bench(&scene, steps, &threads, report.as_deref(), peers)?,
+            None => bench::suite(&threads, &workload, report.as_deref(), peers)?,
+        },
     }
     Ok(())
 }
