@@ -13,7 +13,8 @@
 //! rebuilds, `NeighborList::search_seconds`), the CIP's mean pressure and viscous iterations per
 //! step, the process's peak resident memory after the workload (`VmHWM`: monotone over the
 //! invocation, so a workload's own peak is at most that) and the 1-minute load average before and
-//! after (marked "loaded" when it starts above 0.5 per core).
+//! after (marked "loaded" when it starts above 0.5 per core; the 1-minute average includes the
+//! benchmark's own previous rows, so the mark is conservative).
 //!
 //! With `--peers` the DEM workloads marked `peers` run in LAMMPS too (`peers/lammps.rs`:
 //! `gran/hertz/history`, same packing, law, walls, dt, skin, `neigh_modify delay 0 every 1 check

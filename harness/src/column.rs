@@ -1168,6 +1168,49 @@ fn write_report(
             }
         }
     }
+    // The same set at other sizes: does the result carry across grain sizes?
+    for (sname, sspec) in &b.sizes {
+        if *sname == opts.size {
+            continue;
+        }
+        for (key, law, runs) in &rep.sets {
+            let seed = sspec.seeds.first().copied().unwrap_or(1);
+            let spec = RunSpec {
+                size: sname.clone(),
+                set: key.clone(),
+                seed,
+                aspect: b.fill_height / b.tube_radius,
+                law: *law,
+                lift_speed: opts.lift_speed,
+            };
+            let (Some(other), Some(here)) = (cached(b, &spec), runs.first()) else {
+                continue;
+            };
+            let _ = writeln!(
+                md,
+                "\nSet {} at size `{sname}` (d = {} mm, R₀/d = {:.0}, {} spheres): final D_h {} cm \
+                 ({} against the experiment) where this size (d = {} mm, R₀/d = {:.0}) gives {} cm \
+                 (first seed). {}",
+                b.sets[key].label,
+                sspec.diameter * 1000.0,
+                b.tube_radius / sspec.diameter,
+                other.particles,
+                cm(other.final_pile.d_h),
+                pct(other.error(d_exp)),
+                size.diameter * 1000.0,
+                b.tube_radius / size.diameter,
+                cm(here.final_pile.d_h),
+                if (other.final_pile.d_h - here.final_pile.d_h).abs() > 0.05 * here.final_pile.d_h {
+                    "The runout depends on the grain size at fixed μ, μ_r and e (coarse-graining \
+                     changes the physics, not only the resolution): values calibrated at one R₀/d \
+                     do not carry to another, and a calibration for the paper's grains needs runs \
+                     at their size."
+                } else {
+                    "The result carries across these grain sizes within 5 %."
+                }
+            );
+        }
+    }
     // Sizes without a run: the work they need, at the throughput measured here.
     let measured: Vec<&RunResult> = rep.sets.iter().flat_map(|(_, _, r)| r.iter()).collect();
     if let Some(first) = measured.first() {
