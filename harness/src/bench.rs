@@ -228,7 +228,8 @@ fn dem_rows<const D: usize>(
                 let tr = crate::peers::lammps::translate(&case)?;
                 notes.extend(tr.notes.iter().cloned());
                 let l0 = load_average();
-                let r = crate::peers::lammps::run(
+                let r = crate::peers::run_translation(
+                    crate::peers::Peer::Lammps,
                     &tmp.join(format!("lammps-{t}")),
                     "bench",
                     &tr,
@@ -278,6 +279,31 @@ fn dem_rows<const D: usize>(
     }
     let _ = std::fs::remove_dir_all(&tmp);
     Ok(())
+}
+
+/// [`dem_rows`] in the scene's dimension; `flags` = (collapse, unsettled, peers).
+#[allow(clippy::too_many_arguments)]
+fn dem_any(
+    label: &str,
+    sc: &Scene,
+    text: &str,
+    path: &Path,
+    steps: u64,
+    counts: &[usize],
+    flags: (bool, bool, bool),
+    table: &mut String,
+    notes: &mut Vec<String>,
+    ratios: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    let rows = if sc.dim(text, path)? == 2 {
+        dem_rows::<2>
+    } else {
+        dem_rows::<3>
+    };
+    let (collapse, unsettled, peers) = flags;
+    rows(
+        label, sc, text, path, steps, counts, collapse, unsettled, peers, table, notes, ratios,
+    )
 }
 
 /// Rows of one CIP workload.
@@ -394,36 +420,18 @@ pub fn bench(
     let counts = counts(threads);
     let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
     let label = sc.name.clone();
-    match sc.dim(&text, &path)? {
-        2 => dem_rows::<2>(
-            &label,
-            &sc,
-            &text,
-            &path,
-            steps,
-            &counts,
-            false,
-            false,
-            peers,
-            &mut table,
-            &mut notes,
-            &mut ratios,
-        )?,
-        _ => dem_rows::<3>(
-            &label,
-            &sc,
-            &text,
-            &path,
-            steps,
-            &counts,
-            false,
-            false,
-            peers,
-            &mut table,
-            &mut notes,
-            &mut ratios,
-        )?,
-    }
+    dem_any(
+        &label,
+        &sc,
+        &text,
+        &path,
+        steps,
+        &counts,
+        (false, false, peers),
+        &mut table,
+        &mut notes,
+        &mut ratios,
+    )?;
     let title = format!("Scene `{}` ({}).", sc.name, sc.description);
     finish(&title, &table, &notes, &ratios, report)
 }
@@ -466,36 +474,18 @@ pub fn suite(
             continue;
         }
         let (sc, stext) = Scene::load(&path)?;
-        match sc.dim(&stext, &path)? {
-            2 => dem_rows::<2>(
-                &w.name,
-                &sc,
-                &stext,
-                &path,
-                w.steps,
-                &counts,
-                w.collapse,
-                w.unsettled,
-                peers && w.peers,
-                &mut table,
-                &mut notes,
-                &mut ratios,
-            )?,
-            _ => dem_rows::<3>(
-                &w.name,
-                &sc,
-                &stext,
-                &path,
-                w.steps,
-                &counts,
-                w.collapse,
-                w.unsettled,
-                peers && w.peers,
-                &mut table,
-                &mut notes,
-                &mut ratios,
-            )?,
-        }
+        dem_any(
+            &w.name,
+            &sc,
+            &stext,
+            &path,
+            w.steps,
+            &counts,
+            (w.collapse, w.unsettled, peers && w.peers),
+            &mut table,
+            &mut notes,
+            &mut ratios,
+        )?;
     }
     let title = format!("Workloads of `data/benchmarks/bench.toml`:\n\n{list}\n");
     finish(&title, &table, &notes, &ratios, report)

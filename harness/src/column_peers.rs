@@ -262,24 +262,18 @@ fn pair(
         duration: b.t_max,
         dump_every: every,
     };
-    let (input, data, t_notes, dump, steps) = match peer {
-        Peer::Lammps => {
-            let t = lammps::translate(&case)?;
-            (t.input, t.data, t.notes, t.dump, t.steps)
-        }
-        Peer::Liggghts => {
-            let t = liggghts::translate(&case, LIGGGHTS_NU)?;
-            (t.input, t.data, t.notes, t.dump, t.steps)
-        }
+    let tr = match peer {
+        Peer::Lammps => lammps::translate(&case)?,
+        Peer::Liggghts => liggghts::translate(&case, LIGGGHTS_NU)?,
         other => anyhow::bail!("{} does not run the column", other.name()),
     };
-    notes.extend(t_notes);
+    notes.extend(tr.notes.iter().cloned());
     let info = peers::find(peer);
     let version = info.package_version.clone().unwrap_or_default();
     let file = cache::path_for(
         &cache::cache_dir().join("peers"),
         &name,
-        &(dem_core::PHYSICS_REVISION, &key_text, &input, &version),
+        &(dem_core::PHYSICS_REVISION, &key_text, &tr.input, &version),
     )?;
     if !fresh {
         if let Some(p) = cache::load::<Pair>(&file) {
@@ -300,37 +294,10 @@ fn pair(
         spec.set,
         spec.seed,
         n,
-        steps
+        tr.steps
     );
-    let run: PeerRun = match peer {
-        Peer::Lammps => lammps::run(
-            &dir,
-            &name,
-            &lammps::Translation {
-                input: input.clone(),
-                data,
-                notes: vec![],
-                dump: dump.clone(),
-                steps,
-            },
-            n,
-            workers,
-        )?,
-        _ => liggghts::run(
-            &dir,
-            &name,
-            &liggghts::Translation {
-                input: input.clone(),
-                data,
-                notes: vec![],
-                dump: dump.clone(),
-                steps,
-            },
-            n,
-            workers,
-        )?,
-    };
-    let frames = peers::read_dump(&dir.join(&dump), dt)?;
+    let run: PeerRun = peers::run_translation(peer, &dir, &name, &tr, n, workers)?;
+    let frames = peers::read_dump(&dir.join(&tr.dump), dt)?;
     let mut series = Vec::new();
     for f in &frames {
         series.push(measure(&f.x, &f.radius, f.time.unwrap_or(0.0), d));
@@ -346,8 +313,8 @@ fn pair(
         at_rest: None,
     };
     // The dump is large and re-creatable; the input, data and log stay for inspection.
-    let _ = std::fs::remove_file(dir.join(&dump));
-    let geo = run_geoflow(sim, steps, every, d)?;
+    let _ = std::fs::remove_file(dir.join(&tr.dump));
+    let geo = run_geoflow(sim, tr.steps, every, d)?;
     let p = Pair {
         seed: spec.seed,
         geoflow: geo,

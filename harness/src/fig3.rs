@@ -519,7 +519,8 @@ pub fn particles_profile(x: &[[f64; 2]], r: &[f64], d_mean: f64, column: f64) ->
 }
 
 /// Runs the DEM to `until` with parameters `p`, sampling at [`sample_times`]; `frame` is
-/// called at t = 0 and at each time of `frames_at`.
+/// called at t = 0 and at each time of `frames_at`. `fresh_histories` starts the run with the
+/// contact histories at zero instead of the settled ones (the state a peer code starts from).
 #[allow(clippy::too_many_arguments)]
 pub fn run_dem(
     b: &Benchmark,
@@ -527,6 +528,7 @@ pub fn run_dem(
     until: f64,
     p: &DemParams,
     no_gravity: bool,
+    fresh_histories: bool,
     progress: bool,
     frames_at: &[f64],
     frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
@@ -545,9 +547,11 @@ pub fn run_dem(
         eprintln!("warning (run): {w}");
     }
     let mut sim = Simulation::new(built.config.clone(), settled.particles, built.walls.clone())?;
-    sim.wall_hist = settled.wall_hist;
-    sim.wall_rhist = settled.wall_rhist;
-    sim.neighbors = settled.neighbors;
+    if !fresh_histories {
+        sim.wall_hist = settled.wall_hist;
+        sim.wall_rhist = settled.wall_rhist;
+        sim.neighbors = settled.neighbors;
+    }
     let pe0 = potential_above_floor(&sim).max(f64::MIN_POSITIVE);
     if no_gravity {
         sim.config.gravity = None;
@@ -695,6 +699,7 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
         opts.until,
         &dp,
         opts.no_gravity,
+        false,
         opts.progress,
         &times,
         &mut |sim| {

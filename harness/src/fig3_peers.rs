@@ -19,8 +19,8 @@
 
 use crate::cache;
 use crate::fig3::{
-    dem_scenes, particles_profile, root, sample_at, sample_times, Benchmark, CipRun, DemParams,
-    Sample, SAMPLE_EVERY,
+    dem_scenes, particles_profile, root, run_dem, sample_at, sample_times, Benchmark, CipRun,
+    DemParams, Sample, SAMPLE_EVERY,
 };
 use crate::metrics::{scores, Profile, Scores};
 use crate::peers::{self, lammps, DemCase, Peer};
@@ -31,7 +31,6 @@ use dem_core::Simulation;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
-use std::time::Instant;
 
 /// One code's run.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -149,8 +148,8 @@ pub fn run(
         "peers: LAMMPS on Figure 3 `{size}` ({n} discs, {} steps), then geoflow",
         tr.steps
     );
-    let lr = lammps::run(&dir, &case.name, &tr, n, workers)?;
-    let frames = lammps::frames(&lr, &tr, dt)?;
+    let lr = peers::run_translation(Peer::Lammps, &dir, &case.name, &tr, n, workers)?;
+    let frames = peers::read_dump(&dir.join(&tr.dump), dt)?;
     let times = sample_times(b, until);
     let mut lsamples = Vec::new();
     let mut lprofile0 = None;
@@ -181,39 +180,19 @@ pub fn run(
         profile0: lprofile0.context("the LAMMPS dump has no frame at t = 0")?,
         samples: lsamples,
     };
-    // geoflow from the same state.
-    let mut g = sim;
-    g.setup();
-    let x0: Vec<[f64; 2]> = g.particles.x.iter().map(|v| [v[0], v[1]]).collect();
-    let (gprofile0, _) = particles_profile(&x0, &g.particles.radius, d_mean, b.column);
-    let mut gsamples = Vec::new();
-    let start = Instant::now();
-    let mut steps = 0;
-    for t in times {
-        let k = ((t - g.time) / dt).round().max(0.0) as u64;
-        g.run(k)
-            .context("geoflow run of the fig3 peer comparison")?;
-        steps += k;
-        let x: Vec<[f64; 2]> = g.particles.x.iter().map(|v| [v[0], v[1]]).collect();
-        let (profile, strays) = particles_profile(&x, &g.particles.radius, d_mean, b.column);
-        gsamples.push(Sample {
-            time: t,
-            profile,
-            stray: strays as f64,
-            kinetic: f64::NAN,
-        });
-    }
+    // geoflow from the same state: the same run as the report's, histories cleared.
+    let geo = run_dem(b, size, until, &p, false, true, false, &[], &mut |_| Ok(()))?;
     let geo = CodeRun {
         code: "geoflow".into(),
         version: crate::run::version()
             .trim_start_matches("geoflow ")
             .to_string(),
         workers,
-        particles: n,
-        steps,
-        wall_seconds: start.elapsed().as_secs_f64(),
-        profile0: gprofile0,
-        samples: gsamples,
+        particles: geo.particles,
+        steps: (until / geo.dt).round() as u64,
+        wall_seconds: geo.wall.0,
+        profile0: geo.profile0,
+        samples: geo.samples,
     };
     let pair = Fig3Pair {
         geoflow: geo,
@@ -222,6 +201,21 @@ pub fn run(
     };
     cache::store(&file, &pair)?;
     Ok(Some(pair))
+}
+
+/// A section without results: why (`missing`), or that the cache has none for this size.
+fn absent(mut m: String, missing: Option<&str>, what: &str) -> String {
+    match missing {
+        Some(why) => m.push_str(why),
+        None => {
+            let _ = write!(
+                m,
+                "{what} in the cache for this size: `harness fig3 --peers` runs it."
+            );
+        }
+    }
+    m.push_str("\n\n");
+    m
 }
 
 fn front(s: &Scores, a: bool) -> String {
@@ -237,17 +231,9 @@ pub fn markdown(
     times: &[f64],
     h_f: f64,
 ) -> anyhow::Result<String> {
-    let mut m = String::new();
-    writeln!(m, "## Peers: LAMMPS on the same packing\n")?;
+    let mut m = String::from("## Peers: LAMMPS on the same packing\n\n");
     let Some(p) = pair else {
-        writeln!(
-            m,
-            "{}\n",
-            missing.unwrap_or(
-                "No LAMMPS comparison in the cache for this size: `harness fig3 --peers` runs it."
-            )
-        )?;
-        return Ok(m);
+        return Ok(absent(m, missing, "No LAMMPS comparison"));
     };
     writeln!(m, "LAMMPS `gran/hertz/history` and geoflow run the Figure 3 scene **without cohesion** (LAMMPS 2021 has no \
         SJKR) from the same settled packing, contact histories at zero, gate removed at t = 0, same dt, skin, drag and \
@@ -431,17 +417,9 @@ pub fn foam_markdown(
     times: &[f64],
     h_f: f64,
 ) -> anyhow::Result<String> {
-    let mut m = String::new();
-    writeln!(m, "## Peers: OpenFOAM interFoam beside the CIP\n")?;
+    let mut m = String::from("## Peers: OpenFOAM interFoam beside the CIP\n\n");
     let Some(f) = foam else {
-        writeln!(
-            m,
-            "{}\n",
-            missing.unwrap_or(
-                "No OpenFOAM run in the cache for this size: `harness fig3 --peers` runs it."
-            )
-        )?;
-        return Ok(m);
+        return Ok(absent(m, missing, "No OpenFOAM run"));
     };
     writeln!(m, "The CIP scene of this report (same grid, material, air and initial block) as an OpenFOAM {} \
         `interFoam` case (VOF, Herschel–Bulkley; `harness/src/peers/openfoam.rs`), its α field read back into the same \

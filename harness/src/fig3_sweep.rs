@@ -177,6 +177,7 @@ impl Runner<'_> {
             self.until,
             p,
             false,
+            false,
             self.opts.progress,
             &[],
             &mut |_| Ok(()),

@@ -29,30 +29,14 @@
 //! Contact histories start at zero in LAMMPS (a data file carries none): a comparison must start
 //! geoflow from the same state, histories cleared (see `column_peers`).
 
-use super::{data_file, read_dump, run_program, write_in, DemCase, Peer, PeerRun};
-use anyhow::{bail, Context};
+use super::{data_file, DemCase, Translation};
+use anyhow::bail;
 use dem_core::contact::restitution_damping::DampingModel;
 use dem_core::walls::{Curvature, WallShape};
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Types the radii are binned into when Stokes drag needs a per-type coefficient.
 pub const DRAG_TYPES: usize = 32;
-
-/// A translated case: the LAMMPS input script, its data file, and what differs from geoflow.
-#[derive(Clone, Debug)]
-pub struct Translation {
-    /// `in.<name>`.
-    pub input: String,
-    /// `data.<name>`.
-    pub data: String,
-    /// Differences from the geoflow run, for the report.
-    pub notes: Vec<String>,
-    /// Name of the dump file the input writes.
-    pub dump: String,
-    /// Steps.
-    pub steps: u64,
-}
 
 /// Translates `case` to LAMMPS.
 ///
@@ -278,19 +262,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
     let _ = writeln!(s, "thermo_modify   lost ignore norm no");
     let steps = case.steps();
     let _ = writeln!(s, "thermo          {}", (steps / 20).max(1));
-    removals.sort();
-    let mut at = 0u64;
-    for (step, fid) in &removals {
-        let step = (*step).min(steps);
-        if step > at {
-            let _ = writeln!(s, "run             {}", step - at);
-            at = step;
-        }
-        let _ = writeln!(s, "unfix           {fid}");
-    }
-    if steps > at || at == 0 {
-        let _ = writeln!(s, "run             {}", steps - at);
-    }
+    super::removal_runs(&mut s, &mut removals, steps);
     if ntypes > 1 {
         let _ = writeln!(s, "# {ntypes} atom types: radius bins for fix viscous");
     }
@@ -301,87 +273,6 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
         dump,
         steps,
     })
-}
-
-/// The "Loop time of T on P procs for S steps with N atoms" lines of a LAMMPS/LIGGGHTS log,
-/// summed: (seconds, steps).
-pub fn loop_time(log: &str) -> Option<(f64, u64)> {
-    let mut total = (0.0, 0u64);
-    let mut any = false;
-    for line in log.lines() {
-        let Some(rest) = line.trim().strip_prefix("Loop time of ") else {
-            continue;
-        };
-        let w: Vec<&str> = rest.split_whitespace().collect();
-        // T on P procs for S steps with N atoms
-        let t = w.first()?.parse::<f64>().ok()?;
-        let steps = w
-            .iter()
-            .position(|&x| x == "for")
-            .and_then(|i| w.get(i + 1))
-            .and_then(|x| x.parse::<u64>().ok())?;
-        total.0 += t;
-        total.1 += steps;
-        any = true;
-    }
-    any.then_some(total)
-}
-
-/// Writes `t` into `dir` and runs it with `lmp` on `procs` processes.
-///
-/// # Errors
-///
-/// LAMMPS not installed, the run failing (the message has the tail of its log), or its dump
-/// unreadable.
-pub fn run(
-    dir: &Path,
-    name: &str,
-    t: &Translation,
-    particles: usize,
-    procs: usize,
-) -> anyhow::Result<PeerRun> {
-    let info = super::find(Peer::Lammps);
-    let program = info
-        .program
-        .clone()
-        .with_context(|| super::missing(Peer::Lammps))?;
-    std::fs::create_dir_all(dir)?;
-    write_in(dir, &format!("in.{name}"), &t.input)?;
-    write_in(dir, &format!("data.{name}"), &t.data)?;
-    let log = format!("log.{name}");
-    let input = format!("in.{name}");
-    let wall = run_program(
-        &program,
-        &["-in", &input, "-log", &log, "-screen", "none"],
-        dir,
-        procs,
-        &log,
-    )?;
-    let log_text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
-    let loop_t = loop_time(&log_text);
-    Ok(PeerRun {
-        peer: Peer::Lammps,
-        version: info.package_version.unwrap_or_else(|| "unknown".into()),
-        procs,
-        particles,
-        steps: loop_t.map_or(t.steps, |l| l.1),
-        wall_seconds: wall,
-        loop_seconds: loop_t.map(|l| l.0),
-        dir: dir.to_path_buf(),
-    })
-}
-
-/// The frames of a finished run's dump (ids as geoflow's, times from the steps).
-///
-/// # Errors
-///
-/// The dump is missing or malformed.
-pub fn frames(
-    run: &PeerRun,
-    t: &Translation,
-    dt: f64,
-) -> anyhow::Result<Vec<crate::readers::ParticleSnapshot>> {
-    read_dump(&run.dir.join(&t.dump), dt)
 }
 
 #[cfg(test)]
@@ -492,12 +383,5 @@ mod tests {
             .expect_err("restitution refused")
             .to_string();
         assert!(e.contains("restitution"), "{e}");
-    }
-
-    #[test]
-    fn loop_time_sums_every_run() {
-        let log = "Loop time of 1.5 on 2 procs for 100 steps with 40 atoms\n\nLoop time of 2.5 on 2 procs for 300 steps with 40 atoms\n";
-        assert_eq!(loop_time(log), Some((4.0, 400)));
-        assert_eq!(loop_time("nothing"), None);
     }
 }

@@ -29,13 +29,12 @@
 //! - no SJKR here (LIGGGHTS has `cohesion sjkr`, but its Figure 3 material is below LIGGGHTS's
 //!   Y ≥ 5e6 Pa floor in SI and is not translated yet): refused, as are drag and LAMMPS γ's.
 
-use super::{data_file, read_dump, run_program, write_in, DemCase, Peer, PeerRun};
-use anyhow::{bail, Context};
+use super::{data_file, DemCase, Translation};
+use anyhow::bail;
 use dem_core::contact::restitution_damping::DampingModel;
 use dem_core::contact::rolling::RollingModel;
 use dem_core::walls::WallShape;
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// The tangential constant (Pa, our Hertz form) LIGGGHTS's Hertz–Mindlin gives for `kn` and
 /// Poisson's ratio `nu`: 8 G* = 1.5 k_n · 2(1 − ν)/(2 − ν).
@@ -50,21 +49,6 @@ pub fn youngs_of(kn: f64, nu: f64) -> f64 {
 
 /// LIGGGHTS refuses Young's moduli below this in SI units (`Young's modulus is too small`).
 pub const MIN_YOUNGS_SI: f64 = 5.0e6;
-
-/// A translated case.
-#[derive(Clone, Debug)]
-pub struct Translation {
-    /// `in.<name>`.
-    pub input: String,
-    /// `data.<name>`.
-    pub data: String,
-    /// Differences from the geoflow run.
-    pub notes: Vec<String>,
-    /// Dump file name.
-    pub dump: String,
-    /// Steps.
-    pub steps: u64,
-}
 
 /// Translates `case` to LIGGGHTS with Poisson's ratio `nu`.
 ///
@@ -247,19 +231,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Resu
     let _ = writeln!(s, "thermo_style    custom step atoms ke");
     let _ = writeln!(s, "thermo_modify   lost ignore norm no");
     let _ = writeln!(s, "thermo          {}", (steps / 20).max(1));
-    removals.sort();
-    let mut at = 0u64;
-    for (step, fid) in &removals {
-        let step = (*step).min(steps);
-        if step > at {
-            let _ = writeln!(s, "run             {}", step - at);
-            at = step;
-        }
-        let _ = writeln!(s, "unfix           {fid}");
-    }
-    if steps > at || at == 0 {
-        let _ = writeln!(s, "run             {}", steps - at);
-    }
+    super::removal_runs(&mut s, &mut removals, steps);
     Ok(Translation {
         input: s,
         data,
@@ -267,62 +239,6 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Resu
         dump,
         steps,
     })
-}
-
-/// Writes `t` into `dir` and runs it with `liggghts` on `procs` processes.
-///
-/// # Errors
-///
-/// LIGGGHTS not installed, or the run failing (the message has the tail of its log).
-pub fn run(
-    dir: &Path,
-    name: &str,
-    t: &Translation,
-    particles: usize,
-    procs: usize,
-) -> anyhow::Result<PeerRun> {
-    let info = super::find(Peer::Liggghts);
-    let program = info
-        .program
-        .clone()
-        .with_context(|| super::missing(Peer::Liggghts))?;
-    std::fs::create_dir_all(dir)?;
-    write_in(dir, &format!("in.{name}"), &t.input)?;
-    write_in(dir, &format!("data.{name}"), &t.data)?;
-    let log = format!("log.{name}");
-    let input = format!("in.{name}");
-    let wall = run_program(
-        &program,
-        &["-in", &input, "-log", &log, "-screen", "none"],
-        dir,
-        procs,
-        &log,
-    )?;
-    let log_text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
-    let loop_t = super::lammps::loop_time(&log_text);
-    Ok(PeerRun {
-        peer: Peer::Liggghts,
-        version: info.package_version.unwrap_or_else(|| "unknown".into()),
-        procs,
-        particles,
-        steps: loop_t.map_or(t.steps, |l| l.1),
-        wall_seconds: wall,
-        loop_seconds: loop_t.map(|l| l.0),
-        dir: dir.to_path_buf(),
-    })
-}
-
-/// The frames of a finished run's dump.
-///
-/// # Errors
-///
-/// The dump is missing or malformed.
-pub fn frames(
-    run: &PeerRun,
-    t: &Translation,
-    dt: f64,
-) -> anyhow::Result<Vec<crate::readers::ParticleSnapshot>> {
-    read_dump(&run.dir.join(&t.dump), dt)
 }
 
 #[cfg(test)]

@@ -3,7 +3,8 @@
 //!
 //! - [`check`] says which are installed, where, and which version (`harness peers check`);
 //! - [`install`] runs `apt-get install` for the missing ones (`harness peers install`, root);
-//! - [`lammps`] translates a geoflow DEM state into a LAMMPS input + data file, runs `lmp` and
+//! - [`lammps`] translates a geoflow DEM state into a LAMMPS input + data file ([`Translation`]),
+//!   [`run_translation`] runs `lmp` (or `liggghts`) and [`read_dump`]
 //!   reads its dump back into the harness's [`ParticleSnapshot`](crate::readers::ParticleSnapshot),
 //!   so that every metric is computed by the same code for every code;
 //! - [`liggghts`] does the same for LIGGGHTS (Young's modulus, Poisson's ratio and restitution
@@ -381,6 +382,106 @@ impl<const D: usize> DemCase<'_, D> {
     }
 }
 
+/// A DEM case translated for a peer: its input script, its data file, and what differs from
+/// the geoflow run.
+#[derive(Clone, Debug)]
+pub struct Translation {
+    /// `in.<name>`.
+    pub input: String,
+    /// `data.<name>`.
+    pub data: String,
+    /// Differences from the geoflow run, for the report.
+    pub notes: Vec<String>,
+    /// Name of the dump file the input writes.
+    pub dump: String,
+    /// Steps.
+    pub steps: u64,
+}
+
+/// Appends the `run`/`unfix` commands of a run of `steps` steps during which the fixes of
+/// `removals` (step, fix id) go away, in step order.
+pub(crate) fn removal_runs(s: &mut String, removals: &mut [(u64, String)], steps: u64) {
+    use std::fmt::Write as _;
+    removals.sort();
+    let mut at = 0u64;
+    for (step, fid) in removals.iter() {
+        let step = (*step).min(steps);
+        if step > at {
+            let _ = writeln!(s, "run             {}", step - at);
+            at = step;
+        }
+        let _ = writeln!(s, "unfix           {fid}");
+    }
+    if steps > at || at == 0 {
+        let _ = writeln!(s, "run             {}", steps - at);
+    }
+}
+
+/// The "Loop time of T on P procs for S steps with N atoms" lines of a LAMMPS/LIGGGHTS log,
+/// summed: (seconds, steps).
+pub fn loop_time(log: &str) -> Option<(f64, u64)> {
+    let mut total = (0.0, 0u64);
+    let mut any = false;
+    for line in log.lines() {
+        let Some(rest) = line.trim().strip_prefix("Loop time of ") else {
+            continue;
+        };
+        let w: Vec<&str> = rest.split_whitespace().collect();
+        let t = w.first()?.parse::<f64>().ok()?;
+        let steps = w
+            .iter()
+            .position(|&x| x == "for")
+            .and_then(|i| w.get(i + 1))
+            .and_then(|x| x.parse::<u64>().ok())?;
+        total.0 += t;
+        total.1 += steps;
+        any = true;
+    }
+    any.then_some(total)
+}
+
+/// Writes `t` into `dir` as `in.<name>` and `data.<name>` and runs it with `peer` (LAMMPS or
+/// LIGGGHTS, same command line) on `procs` processes.
+///
+/// # Errors
+///
+/// The peer not installed, the run failing (the message has the tail of its log).
+pub fn run_translation(
+    peer: Peer,
+    dir: &Path,
+    name: &str,
+    t: &Translation,
+    particles: usize,
+    procs: usize,
+) -> anyhow::Result<PeerRun> {
+    let info = find(peer);
+    let program = info.program.clone().with_context(|| missing(peer))?;
+    std::fs::create_dir_all(dir)?;
+    write_in(dir, &format!("in.{name}"), &t.input)?;
+    write_in(dir, &format!("data.{name}"), &t.data)?;
+    let log = format!("log.{name}");
+    let input = format!("in.{name}");
+    let wall = run_program(
+        &program,
+        &["-in", &input, "-log", &log, "-screen", "none"],
+        dir,
+        procs,
+        &log,
+    )?;
+    let log_text = std::fs::read_to_string(dir.join(&log)).unwrap_or_default();
+    let loop_t = loop_time(&log_text);
+    Ok(PeerRun {
+        peer,
+        version: info.package_version.unwrap_or_else(|| "unknown".into()),
+        procs,
+        particles,
+        steps: loop_t.map_or(t.steps, |l| l.1),
+        wall_seconds: wall,
+        loop_seconds: loop_t.map(|l| l.0),
+        dir: dir.to_path_buf(),
+    })
+}
+
 /// The particles as a LAMMPS/LIGGGHTS `atom_style sphere` data file: ids from 1 (geoflow's id
 /// plus one), `types[k]` per particle, diameter, density (mass / (4π/3 r³), as both codes compute
 /// the mass from it, in 2D too), position; velocities and angular velocities.
@@ -438,7 +539,7 @@ pub(crate) fn data_file<const D: usize>(
 
 /// Reads a peer's dump back: the frames with ids shifted to geoflow's (id − 1) and the time of
 /// each frame set from its step when the dump gives none.
-pub(crate) fn read_dump(path: &Path, dt: f64) -> anyhow::Result<Vec<ParticleSnapshot>> {
+pub fn read_dump(path: &Path, dt: f64) -> anyhow::Result<Vec<ParticleSnapshot>> {
     let mut frames = crate::readers::read_lammps_dump_file(path)?;
     for f in &mut frames {
         for id in &mut f.ids {
@@ -454,6 +555,23 @@ pub(crate) fn read_dump(path: &Path, dt: f64) -> anyhow::Result<Vec<ParticleSnap
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn loop_time_sums_every_run() {
+        let log = "Loop time of 1.5 on 2 procs for 100 steps with 40 atoms\n\nLoop time of 2.5 on 2 procs for 300 steps with 40 atoms\n";
+        assert_eq!(loop_time(log), Some((4.0, 400)));
+        assert_eq!(loop_time("nothing"), None);
+    }
+
+    #[test]
+    fn removals_split_the_run() {
+        let mut s = String::new();
+        removal_runs(&mut s, &mut [(100, "b".into()), (0, "a".into())], 200);
+        assert_eq!(
+            s,
+            "unfix           a\nrun             100\nunfix           b\nrun             100\n"
+        );
+    }
 
     #[test]
     fn install_command_names_the_packages() {
