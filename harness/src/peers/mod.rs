@@ -5,7 +5,7 @@
 //! - [`install`] runs `apt-get install` for the missing ones (`harness peers install`, root);
 //! - [`lammps`] translates a geoflow DEM state into a LAMMPS input + data file ([`Translation`]),
 //!   [`run_translation`] runs `lmp` (or `liggghts`) and [`read_dump`]
-//!   reads its dump back into the harness's [`ParticleSnapshot`](crate::readers::ParticleSnapshot),
+//!   reads its dump back into the harness's [`ParticleSnapshot`],
 //!   so that every metric is computed by the same code for every code;
 //! - [`liggghts`] does the same for LIGGGHTS (Young's modulus, Poisson's ratio and restitution
 //!   in place of k_n, k_t, γ: the mapping and its mismatches are in that file).
