@@ -81,6 +81,9 @@ pub struct CipConfig {
     /// grid-scale jets that grow until the run fails (measured: 500 × 200 collapse with real
     /// air and η₀ = 1 Pa·s, failed at t ≈ 0.52 s); the derivatives are left as CIP computes
     /// them. The clipping is not conservative: for φ use `conservative` when mass matters.
+    /// With `conservative`, φ is instead advected with the bound-limited CIP-CSL2 profile (φ ∈ [0, 1])
+    /// ([`crate::csl2`]), which stays exactly conservative (without the limiter a jet hitting
+    /// a wall drove φ to −3·10³ … 10⁴: stability case 6).
     pub monotone: bool,
     /// Relative residual ‖r‖₂/‖b‖₂ at which the pressure PCG stops.
     pub pressure_tol: f64,

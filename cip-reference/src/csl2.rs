@@ -27,6 +27,21 @@
 //! step. For a divergence-free velocity the split intermediate state is slightly compressed;
 //! the averages stay exactly conservative but can leave [0, 1] by a little (reported, not
 //! clipped: clipping would break conservation).
+//!
+//! **Limiter** (`limit`, the solver's `monotone` setting). The CSL2 parabola is not bounded:
+//! where the end values and the average are not monotone it overshoots, the overshoot is
+//! carried into the next boundary value, and the compression factor (1 − Δt ∂u/∂x) amplifies
+//! it where the flow converges — a jet hitting a wall drove φ to −3·10³ … 10⁴ (stability
+//! case 6). With the limiter the profile *used* for the fluxes and the new boundary values is
+//! scaled about the cell's average, r + θ (f − r), with the largest θ ≤ 1 that keeps it within
+//! the colour function's bounds [0, 1] over the whole cell (the bound-preserving limiter of
+//! Zhang & Shu, J. Comput. Phys. 229 (2010) 3091); an average on or outside a bound gives the
+//! flat profile. Unlike a monotonicity limiter (PPM's, which flattens every local extremum;
+//! tried: it smeared the dam break's thin tip, relative RMS 13.5 % against the experiment) it
+//! leaves thin sheets their sub-cell shape. The averages are still updated by fluxes only, so
+//! conservation is exact as before; a 1D step at Courant number ≤ 1 with uniform velocity is
+//! then a convex combination of bounded values, and only the split compression can take φ out
+//! of [0, 1] (by O(Δt ∂u/∂x)).
 
 use serde::{Deserialize, Serialize};
 
@@ -55,6 +70,8 @@ pub struct Csl2Scratch {
     vel: Vec<f64>,
     flux: Vec<f64>,
     newf: Vec<f64>,
+    /// The limited end values of each cell's profile (f_L, f_R); used when limiting.
+    prof: Vec<(f64, f64)>,
 }
 
 impl Csl2 {
@@ -149,19 +166,28 @@ impl Csl2 {
 
     /// One conservative advection step of φ by the MAC velocity (u, v) over `dt`:
     /// two sweeps, in alternating order. Needs max(|u|, |v|) Δt < Δx; the wall faces carry
-    /// no flux whatever velocity is stored there.
-    pub fn advect(&mut self, grid: &Grid, u: &[f64], v: &[f64], dt: f64, s: &mut Csl2Scratch) {
+    /// no flux whatever velocity is stored there. `limit`: the bound-limited profile (module
+    /// doc: bound-preserving, φ ∈ [0, 1]), still exactly conservative.
+    pub fn advect(
+        &mut self,
+        grid: &Grid,
+        u: &[f64],
+        v: &[f64],
+        dt: f64,
+        limit: bool,
+        s: &mut Csl2Scratch,
+    ) {
         if self.x_first {
-            self.sweep_x(grid, u, dt, s);
-            self.sweep_y(grid, v, dt, s);
+            self.sweep_x(grid, u, dt, limit, s);
+            self.sweep_y(grid, v, dt, limit, s);
         } else {
-            self.sweep_y(grid, v, dt, s);
-            self.sweep_x(grid, u, dt, s);
+            self.sweep_y(grid, v, dt, limit, s);
+            self.sweep_x(grid, u, dt, limit, s);
         }
         self.x_first = !self.x_first;
     }
 
-    fn sweep_x(&mut self, grid: &Grid, u: &[f64], dt: f64, s: &mut Csl2Scratch) {
+    fn sweep_x(&mut self, grid: &Grid, u: &[f64], dt: f64, limit: bool, s: &mut Csl2Scratch) {
         let (nx, ny) = (grid.nx, grid.ny);
         let per = grid.periodic_x;
         let c = dt / grid.dx;
@@ -171,7 +197,7 @@ impl Csl2 {
             load(&mut s.cells, (0..nx).map(|i| self.cell[grid.c(i, j)]));
             load(&mut s.faces, (0..=nx).map(|i| self.xface[grid.xu(i, j)]));
             load(&mut s.vel, (0..=nx).map(|i| u[grid.xu(i, j)]));
-            line(s, c, per);
+            line(s, c, per, limit);
             for i in 0..nx {
                 self.cell[grid.c(i, j)] = s.cells[i];
             }
@@ -189,7 +215,7 @@ impl Csl2 {
                 &mut s.vel,
                 (0..=nxi).map(|i| 0.5 * (lu.value(u, i, jj - 1) + lu.value(u, i, jj))),
             );
-            line(s, c, per);
+            line(s, c, per, limit);
             for i in 0..nx {
                 self.yface[grid.yv(i, j)] = s.cells[i];
             }
@@ -199,7 +225,7 @@ impl Csl2 {
         }
     }
 
-    fn sweep_y(&mut self, grid: &Grid, v: &[f64], dt: f64, s: &mut Csl2Scratch) {
+    fn sweep_y(&mut self, grid: &Grid, v: &[f64], dt: f64, limit: bool, s: &mut Csl2Scratch) {
         let (nx, ny) = (grid.nx, grid.ny);
         let c = dt / grid.dx;
         let lv = grid.v_layout();
@@ -208,7 +234,7 @@ impl Csl2 {
             load(&mut s.cells, (0..ny).map(|j| self.cell[grid.c(i, j)]));
             load(&mut s.faces, (0..=ny).map(|j| self.yface[grid.yv(i, j)]));
             load(&mut s.vel, (0..=ny).map(|j| v[grid.yv(i, j)]));
-            line(s, c, false);
+            line(s, c, false, limit);
             for j in 0..ny {
                 self.cell[grid.c(i, j)] = s.cells[j];
             }
@@ -226,7 +252,7 @@ impl Csl2 {
                 &mut s.vel,
                 (0..=ny as isize).map(|j| 0.5 * (lv.value(v, ii - 1, j) + lv.value(v, ii, j))),
             );
-            line(s, c, false);
+            line(s, c, false, limit);
             for j in 0..ny {
                 self.xface[grid.xu(i, j)] = s.cells[j];
             }
@@ -271,12 +297,66 @@ fn value(fl: f64, fr: f64, r: f64, z: f64) -> f64 {
     (b * z + a) * z + fl
 }
 
+/// The bound-preserving limiter (Zhang & Shu, J. Comput. Phys. 229 (2010) 3091, applied to
+/// the CSL2 parabola): the profile scaled about its average, r + θ (f − r), with the largest
+/// θ ≤ 1 that keeps it within [`lo`, `hi`] over the whole cell; an average on or outside the
+/// bounds gives the flat profile. The average is unchanged.
+#[inline]
+fn bound_limit(fl: f64, fr: f64, r: f64, lo: f64, hi: f64) -> (f64, f64) {
+    if r <= lo || r >= hi {
+        return (r, r);
+    }
+    let a = 6.0 * r - 4.0 * fl - 2.0 * fr;
+    let b = 3.0 * fl + 3.0 * fr - 6.0 * r;
+    let (mut fmin, mut fmax) = (fl.min(fr), fl.max(fr));
+    if b != 0.0 {
+        let z = -a / (2.0 * b);
+        if z > 0.0 && z < 1.0 {
+            let fz = fl - a * a / (4.0 * b);
+            fmin = fmin.min(fz);
+            fmax = fmax.max(fz);
+        }
+    }
+    let mut theta: f64 = 1.0;
+    if fmax > hi {
+        theta = theta.min((hi - r) / (fmax - r));
+    }
+    if fmin < lo {
+        theta = theta.min((r - lo) / (r - fmin));
+    }
+    (r + theta * (fl - r), r + theta * (fr - r))
+}
+
+/// The limited end values of every cell's profile into `s.prof`.
+fn limit_profiles(s: &mut Csl2Scratch) {
+    s.prof.clear();
+    for m in 0..s.cells.len() {
+        s.prof.push(bound_limit(
+            s.faces[m],
+            s.faces[m + 1],
+            s.cells[m],
+            0.0,
+            1.0,
+        ));
+    }
+}
+
 /// One 1D CSL2 step on the line held in the scratch: n cells, n + 1 boundary values and
 /// velocities; `c` = Δt/Δx. Periodic: boundary n is boundary 0. Otherwise boundaries 0 and n
-/// are walls (no flux).
-fn line(s: &mut Csl2Scratch, c: f64, periodic: bool) {
+/// are walls (no flux). `limit`: fluxes and new boundary values from the bound-limited profile.
+fn line(s: &mut Csl2Scratch, c: f64, periodic: bool, limit: bool) {
     let n = s.cells.len();
     debug_assert_eq!(s.faces.len(), n + 1);
+    if limit {
+        limit_profiles(s);
+    }
+    let ends = |s: &Csl2Scratch, m: usize| -> (f64, f64) {
+        if limit {
+            s.prof[m]
+        } else {
+            (s.faces[m], s.faces[m + 1])
+        }
+    };
     s.flux.clear();
     s.flux.resize(n + 1, 0.0);
     s.newf.clear();
@@ -301,13 +381,13 @@ fn line(s: &mut Csl2Scratch, c: f64, periodic: bool) {
         let sigma = vel.abs() * c;
         let (fd, flux) = if vel > 0.0 {
             let m = cell(k as isize - 1);
-            let (fl, fr) = (s.faces[m], s.faces[m + 1]);
+            let (fl, fr) = ends(s, m);
             let r = s.cells[m];
             let z = 1.0 - sigma;
             (value(fl, fr, r, z), r - integral(fl, fr, r, z))
         } else if vel < 0.0 {
             let m = cell(k as isize);
-            let (fl, fr) = (s.faces[m], s.faces[m + 1]);
+            let (fl, fr) = ends(s, m);
             let r = s.cells[m];
             (value(fl, fr, r, sigma), -integral(fl, fr, r, sigma))
         } else {
@@ -362,7 +442,7 @@ mod tests {
         let a0 = phi.area(&grid);
         let mut s = Csl2Scratch::default();
         for _ in 0..20 {
-            phi.advect(&grid, &u, &v, 0.8, &mut s);
+            phi.advect(&grid, &u, &v, 0.8, false, &mut s);
         }
         let a1 = phi.area(&grid);
         assert!(((a1 - a0) / a0).abs() < 1e-13, "{a0} {a1}");
@@ -377,5 +457,71 @@ mod tests {
         let (mx, my) = (mx / a1, my / a1);
         assert!((mx - (15.0 + 8.0)).abs() < 1e-2, "{mx}");
         assert!((my - (15.0 + 4.0)).abs() < 1e-2, "{my}");
+    }
+
+    /// Runs `steps` 1D CSL2 steps of a square wave (periodic, uniform velocity, Courant 0.37);
+    /// returns (min, max, Σ) of the cell averages.
+    fn square_wave(limit: bool, steps: usize) -> (f64, f64, f64) {
+        let n = 64;
+        let mut s = Csl2Scratch {
+            cells: (0..n)
+                .map(|m| f64::from(u8::from((20..30).contains(&m))))
+                .collect(),
+            faces: (0..=n)
+                .map(|k| f64::from(u8::from((20..=30).contains(&k))))
+                .collect(),
+            vel: vec![1.0; n + 1],
+            ..Default::default()
+        };
+        for _ in 0..steps {
+            line(&mut s, 0.37, true, limit);
+        }
+        let lo = s.cells.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = s.cells.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi, s.cells.iter().sum())
+    }
+
+    #[test]
+    fn limiter_keeps_a_square_wave_bounded_and_conserved() {
+        // Cost: nothing (300 steps of 64 cells). Reference: a monotone 1D scheme at Courant
+        // number ≤ 1 creates no new extrema (Colella & Woodward 1984); the unlimited CSL2 does
+        // (the check that this test can fail), both conserve Σ exactly (telescoping fluxes).
+        let (lo, hi, sum) = square_wave(false, 300);
+        assert!(
+            lo < -1e-3 || hi > 1.0 + 1e-3,
+            "unlimited CSL2 stayed in [{lo}, {hi}]"
+        );
+        assert!((sum - 10.0).abs() < 1e-12, "{sum}");
+        let (lo, hi, sum) = square_wave(true, 300);
+        assert!(
+            lo >= -1e-14 && hi <= 1.0 + 1e-14,
+            "limited CSL2 in [{lo}, {hi}]"
+        );
+        assert!((sum - 10.0).abs() < 1e-12, "{sum}");
+    }
+
+    #[test]
+    fn limited_profile_keeps_the_average_and_the_bounds() {
+        // Cost: nothing. Reference: the limiter's two conditions (Zhang & Shu 2010): the
+        // scaled parabola keeps the cell's average and lies within [0, 1]; a profile already
+        // within the bounds is not touched (θ = 1), an average at a bound gives the flat one.
+        for &(fl, fr, r) in &[
+            (0.0, 1.0, 0.9),
+            (0.0, 1.0, 0.1),
+            (0.2, 0.6, 0.4),
+            (0.0, 0.0, 0.5),
+        ] {
+            let (a, b) = bound_limit(fl, fr, r, 0.0, 1.0);
+            assert!((integral(a, b, r, 1.0) - r).abs() < 1e-14);
+            let vals: Vec<f64> = (0..=1000)
+                .map(|k| value(a, b, r, k as f64 / 1000.0))
+                .collect();
+            assert!(
+                vals.iter().all(|&f| (-1e-14..=1.0 + 1e-14).contains(&f)),
+                "({fl}, {fr}, {r}) → ({a}, {b}) leaves [0, 1]"
+            );
+        }
+        assert_eq!(bound_limit(0.2, 0.6, 0.4, 0.0, 1.0), (0.2, 0.6));
+        assert_eq!(bound_limit(0.9, 1.2, 1.0, 0.0, 1.0), (1.0, 1.0));
     }
 }

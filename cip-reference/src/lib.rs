@@ -26,8 +26,9 @@
 //! ```
 //!
 //! **Choices where the SPEC is silent** (each switchable in [`CipConfig`]): quasi-monotone
-//! CIP for u, v and φ (`monotone`, on: without it the air's corner jets grow until the run
-//! fails); air viscosity 0.1 Pa·s (`eta_air`: damps those jets, which otherwise set Δt);
+//! CIP for u, v and φ, and the bound-limited ([0, 1]) profile for φ by CIP-CSL2 (`monotone`, on:
+//! without it the air's corner jets grow until the run fails, and CSL2's φ overshoots grow
+//! where the flow converges); air viscosity 0.1 Pa·s (`eta_air`: damps those jets, which otherwise set Δt);
 //! pressure gauge p = 0 at the top-left cell; η' evaluated where each stress lives (cells
 //! for τ_xx, τ_yy, vertices for τ_xy) with the harmonic mean over the cells at a vertex;
 //! C-CUP derivative update by central differences; the Jacobian of the departure map for
@@ -55,6 +56,11 @@ pub mod pressure;
 pub mod solver;
 pub mod verification;
 pub mod viscous;
+
+/// Revision of the CIP's numerics: bumped by hand whenever a change alters simulated results
+/// beyond round-off (2: the bound-limited CIP-CSL2 profile under `monotone`). Caches of finished
+/// CIP runs are keyed by it, so results of older numerics are not reused.
+pub const PHYSICS_REVISION: u32 = 2;
 
 pub use config::{Boundary, CipConfig};
 pub use error::CipError;

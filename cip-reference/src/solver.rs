@@ -540,7 +540,7 @@ impl Cip {
                     std::mem::swap(phi_x, c1);
                     std::mem::swap(phi_y, c2);
                 }
-                PhiState::Csl2(c) => c.advect(&g, &self.u, &self.v, dt, &mut w.csl),
+                PhiState::Csl2(c) => c.advect(&g, &self.u, &self.v, dt, monotone, &mut w.csl),
             }
             let [a0, a1, a2] = &mut w.a;
             advect_2d(

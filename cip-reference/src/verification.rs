@@ -145,6 +145,8 @@ pub enum ZalesakScheme {
     QuasiMonotoneCip,
     /// The exactly conservative CIP-CSL2.
     Csl2,
+    /// CIP-CSL2 with the bound-limited profile (the solver's default with `conservative`).
+    LimitedCsl2,
 }
 
 /// Case 2: errors of the slotted disc (all relative to the disc's area, ≈ 582 cells).
@@ -240,16 +242,17 @@ fn zalesak_shape_error(g: &Grid, phi: &[f64], exact: &dyn Fn(f64, f64) -> bool) 
 /// ≤ 1e-6 with the conservative variant. Also measured: L1 = Σ|φ − φ_exact| dx² / area, which
 /// also counts the smearing of the interface that the threshold hides.
 ///
-/// Measured: CIP 2.1 % (L1 22 %, mass −6.9e-6); CIP-CSL2 1.6 % (L1 18 %, mass −2e-15);
-/// quasi-monotone CIP 2.3 % (L1 24 %, φ in [0, 1], mass +1.7e-2: clipping is not
-/// conservative). The interface is smeared over 2–3 cells (no interface sharpening).
+/// Measured: CIP 2.1 % (L1 22 %, mass −6.9e-6); CIP-CSL2 1.6 % (L1 18 %, mass −2e-15,
+/// φ in [−0.056, 1.098]); bound-limited CIP-CSL2 1.65 % (L1 15 %, mass −4e-15, φ in [0, 1]); quasi-monotone CIP 2.3 % (L1 24 %, φ in [0, 1], mass
+/// +1.7e-2: clipping is not conservative). The interface is smeared over 2–3 cells (no interface sharpening).
 /// Cost: ~0.4 s (CIP), ~0.2 s (CSL2).
 pub fn zalesak(scheme: ZalesakScheme) -> Zalesak {
     let g = zalesak_grid();
     let (u, v) = zalesak_rotation(&g);
     let mut half = (0.0, 0.0);
     let (phi, m0) = match scheme {
-        ZalesakScheme::Csl2 => {
+        ZalesakScheme::Csl2 | ZalesakScheme::LimitedCsl2 => {
+            let limit = scheme == ZalesakScheme::LimitedCsl2;
             let mut phi = Csl2::from_indicator(&g, zalesak_inside, 8);
             let m0: f64 = phi.cell.iter().sum();
             let mut s = Csl2Scratch::default();
@@ -257,7 +260,7 @@ pub fn zalesak(scheme: ZalesakScheme) -> Zalesak {
                 if k == ZSTEPS / 2 {
                     half = zalesak_shape_error(&g, &phi.cell, &zalesak_inside_half);
                 }
-                phi.advect(&g, &u, &v, 1.0, &mut s);
+                phi.advect(&g, &u, &v, 1.0, limit, &mut s);
             }
             (phi.cell, m0)
         }
@@ -779,13 +782,17 @@ pub struct DamBreak {
 /// the surge front for n² = 2 (`experiment`, points (T, Z)); the comparison is at the
 /// experimental T within the run, Z_sim interpolated linearly between steps.
 ///
-/// Measured (default set-up, ~650 steps, ~4 s): the front is at most +0.45 cells past
-/// Ritter's, at t = 0 (the front measure's half-cell offset of a step; afterwards it falls far
-/// behind, Z = 14.2 against Z_R = 19.5 at T = 9.24); against Martin & Moyce the RMS of
-/// Z_sim − Z_exp is 0.156, 1.9 % of the RMS of Z_exp; the simulation leads the experiment
-/// for T < 4.5 (by up to ΔZ = 0.37 at T = 4.03), as most published simulations do (the
-/// experiment's release is not instantaneous), and agrees within ±0.23 after. Mass error
-/// 2e-15 (CSL2).
+/// Measured (default set-up, ~760 steps, ~5 s; bound-limited CSL2, the solver's default): the
+/// front is at most +0.45 cells past Ritter's, at t = 0 (the front measure's half-cell offset
+/// of a step; afterwards it falls far behind, Z = 12.2 against Z_R = 19.5 at T = 9.24);
+/// against Martin & Moyce the RMS of Z_sim − Z_exp is 0.81, 9.8 % of the RMS of Z_exp. The
+/// simulation leads the experiment by 2–9 % up to T = 6.8 (as most published simulations do:
+/// the experiment's release is not instantaneous), then the tip thins below the front
+/// threshold h_f = 1 cell and the measured front drops back by ~½ a (Z = 9.8 at T = 7.44),
+/// 11–13 % behind the experiment from there. With the unlimited CSL2 (`monotone = false`)
+/// the RMS was 1.9 %: its tip carried φ > 1 (φ reached 1.1 on Zalesak's disc), which kept
+/// the thin tip above the threshold; bounding φ is the right physics, and 10 cells per a
+/// under-resolve the tip. Mass error 1e-15 (CSL2).
 ///
 /// # Errors
 ///

@@ -48,3 +48,20 @@ fn slotted_disc_one_revolution_csl2() {
     let r = report(ZalesakScheme::Csl2);
     assert!(r.mass_error.abs() <= 1e-6, "mass error {}", r.mass_error);
 }
+
+#[test]
+fn slotted_disc_one_revolution_limited_csl2() {
+    // Cost: ~0.3 s (as above plus the limiter pass). Reference: the function's doc;
+    // conservation exact as for CSL2 (the limiter changes the profile, not the flux form),
+    // and the bound-limited 1D steps keep φ within [0, 1] up to the split compression, which is
+    // zero for this divergence-free rotation up to round-off of the discrete divergence:
+    // allowed 1e-3 outside.
+    let r = report(ZalesakScheme::LimitedCsl2);
+    assert!(r.mass_error.abs() <= 1e-6, "mass error {}", r.mass_error);
+    assert!(
+        r.phi_min >= -1e-3 && r.phi_max <= 1.0 + 1e-3,
+        "φ in [{}, {}]",
+        r.phi_min,
+        r.phi_max
+    );
+}

@@ -134,6 +134,10 @@ pub struct CipRunSpec {
     /// Exactly conservative CIP-CSL2 for φ (default true).
     #[serde(default = "yes")]
     pub conservative: bool,
+    /// Bounded advection (default true): quasi-monotone CIP for u, v (and φ when not
+    /// conservative), the bound-limited CSL2 profile for φ (`CipConfig::monotone`).
+    #[serde(default = "yes")]
+    pub monotone: bool,
 }
 
 fn yes() -> bool {
@@ -255,6 +259,7 @@ impl CipScene {
             dt_max: self.run.dt_max.map_or(defaults.dt_max, |t| t.si()),
             boundary,
             conservative: self.run.conservative,
+            monotone: self.run.monotone,
             ..defaults
         };
         config

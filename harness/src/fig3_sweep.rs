@@ -13,7 +13,7 @@
 //!   settled anew for each factor) at `kn_size`.
 //! - **Cache**: each finished run (its sampled profiles, not the particles) is stored under
 //!   `<cache>/fig3-runs/`, keyed by its scene texts (settling and run), the sample times,
-//!   [`dem_core::PHYSICS_REVISION`] and [`RUN_CACHE_REVISION`], so a rerun of the report redoes
+//!   [`dem_core::PHYSICS_REVISION`] (CIP runs: [`cip_reference::PHYSICS_REVISION`]) and [`RUN_CACHE_REVISION`], so a rerun of the report redoes
 //!   nothing. cip-reference has no revision constant: bump [`RUN_CACHE_REVISION`] when its
 //!   physics changes.
 //! - **Report**: `reports/fig3_sweep.md` and the heat map `reports/fig3_sweep.png` ([`heat_map`]):
@@ -202,7 +202,7 @@ impl Runner<'_> {
     fn cip(&mut self, size: &str, p: &CipParams) -> anyhow::Result<CipRun> {
         let text = crate::fig3::cip_scene(self.b, size, self.until, p, false)?;
         let key = (
-            dem_core::PHYSICS_REVISION,
+            cip_reference::PHYSICS_REVISION,
             RUN_CACHE_REVISION,
             "cip",
             &text,

@@ -1492,7 +1492,7 @@ pub fn cip_hard(_quick: bool) -> Vec<Check> {
         let (r2, s2) = timed(|| on_threads(2, || cip_hard_run(text, duration)));
         let r2 = r2??;
         let note = format!(
-            "{}×{} cells of 5 cm, {} steps to t = {:.3} s; error: {}; largest pressure iterations {} (cap {}), viscous {}; largest speed {:.2} m/s; largest KE {:.3e} J/m, largest ΔPE {:.3e} J/m, largest KE − ΔPE at t = {:.3} s; φ over the run in [{:.3e}, {:.3e}] (Σφ is conserved, the range is not bounded by the scheme)",
+            "{}×{} cells of 5 cm, {} steps to t = {:.3} s; error: {}; largest pressure iterations {} (cap {}), viscous {}; largest speed {:.2} m/s; largest KE {:.3e} J/m, largest ΔPE {:.3e} J/m, largest KE − ΔPE at t = {:.3} s; φ over the run in [{:.3e}, {:.3e}] (Σφ is conserved; the bound-limited CSL2 profile keeps φ near [0, 1] up to the split compression)",
             r1.grid[0],
             r1.grid[1],
             r1.steps,

@@ -272,6 +272,7 @@ pub fn cip_cases(quick: bool) -> Vec<CaseResult> {
         v::ZalesakScheme::Cip,
         v::ZalesakScheme::QuasiMonotoneCip,
         v::ZalesakScheme::Csl2,
+        v::ZalesakScheme::LimitedCsl2,
     ] {
         let (z, s) = timed(|| v::zalesak(scheme));
         out.push(at_most(
@@ -289,9 +290,12 @@ pub fn cip_cases(quick: bool) -> Vec<CaseResult> {
                 z.phi_max
             ),
         ));
-        if scheme == v::ZalesakScheme::Csl2 {
+        if matches!(
+            scheme,
+            v::ZalesakScheme::Csl2 | v::ZalesakScheme::LimitedCsl2
+        ) {
             out.push(at_most(
-                "CIP Zalesak slotted disc, conservative CSL2: |mass error| ≤ 1e-6",
+                format!("CIP Zalesak slotted disc, conservative {scheme:?}: |mass error| ≤ 1e-6"),
                 1e-6,
                 zal,
                 z.mass_error.abs(),

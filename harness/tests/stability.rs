@@ -119,12 +119,11 @@ fn case6_cip_at_its_hardest_contrasts() {
 }
 
 /// Case 6, energy: the energy balance of an incompressible viscous flow, KE(t) ≤ PE(0) − PE(t)
-/// (1 % allowance). KNOWN FAILURE (issue 8, open): with real air (η = 1.8e-5 Pa·s) φ leaves
-/// [0, 1] after ~0.8 s and grows to ±10³ while Σφ stays conserved, and the kinetic energy then
-/// exceeds what was released by ~19 %. Ignored so that CI stays meaningful; run it with
-/// `cargo test -p harness --test stability -- --ignored` (and `harness stability` reports it).
+/// (1 % allowance). Before the bound limiter of CIP-CSL2 this failed: with real air φ left
+/// [0, 1] after ~0.8 s and grew to −3·10³ … 10⁴ where the jet met the floor, and the kinetic
+/// energy exceeded what was released by 19 % (measured with the limiter: KE − ΔPE ≤ −9e-5 of
+/// the largest ΔPE, φ in [0, 1.02]). Cost: shares the runs of the test above.
 #[test]
-#[ignore = "known CIP failure with real air, issue 8"]
 fn case6_cip_kinetic_energy_stays_below_the_energy_released() {
     let rows: Vec<Check> = case6()
         .iter()
