@@ -108,7 +108,11 @@ impl<const D: usize> PairOut<D> {
 /// unless a rolling model is selected.
 #[derive(Clone, Debug, Default)]
 struct Scratch<const D: usize> {
+    /// Per pair of the list: the forces, valid only where `touch` is 1 (a pair out of contact
+    /// writes one byte, not its 15 zeros, and the gather skips it).
     pair: Vec<PairOut<D>>,
+    /// Per pair: 1 if in contact this evaluation.
+    touch: Vec<u8>,
     part_power: Vec<[f64; 5]>,
     /// Rolling torque M per pair.
     pair_roll: Vec<Vector3<f64>>,
@@ -436,6 +440,7 @@ impl<const D: usize> Simulation<D> {
         let stride = self.walls.len().max(1);
         let s = &mut self.scratch;
         s.pair.resize(np, PairOut::ZERO);
+        s.touch.resize(np, 0);
         s.part_power.resize(n, [0.0; 5]);
         if R::ACTIVE {
             s.pair_roll.resize(np, Vector3::zeros());
@@ -454,6 +459,7 @@ impl<const D: usize> Simulation<D> {
         let nl = &mut self.neighbors;
         // Pair pass: every pair once.
         let pair_kernel = |out: &mut PairOut<D>,
+                           touch: &mut u8,
                            roll: &mut Vector3<f64>,
                            h: &mut Vect<D>,
                            rh: &mut Vector3<f64>,
@@ -474,15 +480,13 @@ impl<const D: usize> Simulation<D> {
             ) {
                 None => {
                     *h = Vect::<D>::zeros();
-                    *out = PairOut::ZERO;
+                    *touch = 0;
                     if R::HISTORY {
                         *rh = Vector3::zeros();
                     }
-                    if R::ACTIVE {
-                        *roll = Vector3::zeros();
-                    }
                 }
                 Some(g) => {
+                    *touch = 1;
                     let it: Interaction<D> = interact(
                         &cp,
                         &slots,
@@ -510,30 +514,31 @@ impl<const D: usize> Simulation<D> {
         let pairs = s
             .pair
             .par_iter_mut()
+            .zip(s.touch.par_iter_mut())
             .zip(nl.hist.par_iter_mut())
             .zip(nl.pi.par_iter().zip(nl.pj.par_iter()));
         if !R::ACTIVE {
             pairs
                 .with_min_len(MIN_LEN)
-                .for_each(|((out, h), (&i, &j))| {
+                .for_each(|(((out, t), h), (&i, &j))| {
                     let (mut roll, mut rh) = (Vector3::zeros(), Vector3::zeros());
-                    pair_kernel(out, &mut roll, h, &mut rh, i as usize, j as usize);
+                    pair_kernel(out, t, &mut roll, h, &mut rh, i as usize, j as usize);
                 });
         } else if !R::HISTORY {
             pairs
                 .zip(s.pair_roll.par_iter_mut())
                 .with_min_len(MIN_LEN)
-                .for_each(|(((out, h), (&i, &j)), roll)| {
+                .for_each(|((((out, t), h), (&i, &j)), roll)| {
                     let mut rh = Vector3::zeros();
-                    pair_kernel(out, roll, h, &mut rh, i as usize, j as usize);
+                    pair_kernel(out, t, roll, h, &mut rh, i as usize, j as usize);
                 });
         } else {
             pairs
                 .zip(s.pair_roll.par_iter_mut())
                 .zip(nl.rhist.par_iter_mut())
                 .with_min_len(MIN_LEN)
-                .for_each(|((((out, h), (&i, &j)), roll), rh)| {
-                    pair_kernel(out, roll, h, rh, i as usize, j as usize);
+                .for_each(|(((((out, t), h), (&i, &j)), roll), rh)| {
+                    pair_kernel(out, t, roll, h, rh, i as usize, j as usize);
                 });
         }
     }
@@ -554,6 +559,7 @@ impl<const D: usize> Simulation<D> {
         let gravity = self.config.gravity;
         let drag = self.config.drag;
         let pairs = &s.pair;
+        let touch = &s.touch;
         let pair_roll = &s.pair_roll;
         let (offsets, entries) = (&nl.offsets, &nl.entries);
         let p = &mut self.particles;
@@ -562,6 +568,7 @@ impl<const D: usize> Simulation<D> {
             entries,
             offsets,
             pairs,
+            touch,
             pair_roll,
             walls,
             t,
@@ -872,6 +879,7 @@ struct GatherIn<'a, const D: usize> {
     entries: &'a [u32],
     offsets: &'a [u32],
     pairs: &'a [PairOut<D>],
+    touch: &'a [u8],
     pair_roll: &'a [Vector3<f64>],
     walls: &'a [Wall<D>],
     t: f64,
@@ -925,6 +933,10 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping>(
     let mut troll = Vector3::zeros();
     for &e in &gi.entries[gi.offsets[a] as usize..gi.offsets[a + 1] as usize] {
         let k = (e & !J_ROLE) as usize;
+        // A pair out of contact adds nothing (its PairOut is stale, not zero).
+        if gi.touch[k] == 0 {
+            continue;
+        }
         let o = &gi.pairs[k];
         if e & J_ROLE != 0 {
             f -= o.force;
