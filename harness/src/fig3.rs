@@ -533,6 +533,35 @@ pub fn run_dem(
     frames_at: &[f64],
     frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
 ) -> anyhow::Result<DemRun> {
+    run_dem_with(
+        b,
+        size,
+        until,
+        p,
+        no_gravity,
+        fresh_histories,
+        progress,
+        frames_at,
+        frame,
+        &|_| {},
+    )
+}
+
+/// [`run_dem`] with the run's configuration changed by `adjust` after the scene is built (a
+/// peer comparison aligns the contact law with the peer's this way, on the same packing).
+#[allow(clippy::too_many_arguments)]
+pub fn run_dem_with(
+    b: &Benchmark,
+    size: &str,
+    until: f64,
+    p: &DemParams,
+    no_gravity: bool,
+    fresh_histories: bool,
+    progress: bool,
+    frames_at: &[f64],
+    frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
+    adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
+) -> anyhow::Result<DemRun> {
     let sc = dem_scenes(b, size, until, p)?;
     let path = root().join(&b.dem_scene);
     let prep_scene = Scene::parse(&sc.prep, &path)?;
@@ -546,7 +575,9 @@ pub fn run_dem(
     {
         eprintln!("warning (run): {w}");
     }
-    let mut sim = Simulation::new(built.config.clone(), settled.particles, built.walls.clone())?;
+    let mut config = built.config.clone();
+    adjust(&mut config);
+    let mut sim = Simulation::new(config, settled.particles, built.walls.clone())?;
     if !fresh_histories {
         sim.wall_hist = settled.wall_hist;
         sim.wall_rhist = settled.wall_rhist;
@@ -744,10 +775,10 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     )?;
     cpvd.write(&vtk_dir.join("cip.pvd"))?;
 
-    // Peers (LAMMPS for the DEM block, interFoam for the CIP scene): run with --peers, else
+    // Peers (LAMMPS and LIGGGHTS for the DEM block, interFoam for the CIP scene): run with --peers, else
     // from the cache; their profiles are drawn in the panels and scored in the report.
-    let (pair, missing, foam, foam_missing) = if opts.no_gravity {
-        (None, None, None, None)
+    let (pair, missing, foam, foam_missing, lig, lig_missing) = if opts.no_gravity {
+        (None, None, None, None, None, None)
     } else {
         let (pair, missing) = match crate::fig3_peers::run(
             &b,
@@ -783,7 +814,24 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
                 (None, Some(format!("The OpenFOAM run did not run: {e:#}")))
             }
         };
-        (pair, missing, foam, foam_missing)
+        let (lig, lig_missing) = match crate::fig3_peers::run_liggghts(
+            &b,
+            &opts.size,
+            opts.until,
+            &dp,
+            &opts.out_dir.join("peers"),
+            opts.progress,
+            opts.peers,
+            false,
+        ) {
+            Ok(p) => (p, None),
+            Err(e) => {
+                eprintln!("peers: {e:#}");
+                let m = format!("The LIGGGHTS comparison did not run: {e:#}");
+                (None, Some(m))
+            }
+        };
+        (pair, missing, foam, foam_missing, lig, lig_missing)
     };
     // Scores and figure.
     let mut snapshots = Vec::new();
@@ -819,9 +867,15 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
                     }
                     if let Some(q) = pair
                         .as_ref()
-                        .and_then(|q| sample_at(&q.lammps.samples, t).ok())
+                        .and_then(|q| sample_at(&q.peer.samples, t).ok())
                     {
                         l.push(("LAMMPS, no cohesion (body height)".into(), line(&q.profile)));
+                    }
+                    if let Some(q) = lig
+                        .as_ref()
+                        .and_then(|q| sample_at(&q.peer.samples, t).ok())
+                    {
+                        l.push(("LIGGGHTS (body height)".into(), line(&q.profile)));
                     }
                     l
                 },
@@ -858,6 +912,13 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     if !opts.no_gravity {
         let mut peers_md =
             crate::fig3_peers::markdown(pair.as_ref(), missing.as_deref(), &cip, &times, b.h_f)?;
+        peers_md.push_str(&crate::fig3_peers::liggghts_markdown(
+            lig.as_ref(),
+            lig_missing.as_deref(),
+            &cip,
+            &times,
+            b.h_f,
+        )?);
         peers_md.push_str(&crate::fig3_peers::foam_markdown(
             foam.as_ref(),
             foam_missing.as_deref(),

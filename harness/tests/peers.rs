@@ -1,5 +1,6 @@
 //! The sand column (`ci` size) run by LAMMPS and LIGGGHTS from geoflow's packing, through the
-//! translators of `harness/src/peers/`, measured by the same pile code (issue 10).
+//! translators of `harness/src/peers/`, measured by the same pile code; the Figure 3 block in
+//! LAMMPS and LIGGGHTS, its CIP scene in interFoam (issue 10).
 //!
 //! Each test needs its peer installed. Without it the test says so and passes, unless the
 //! environment variable `GEOFLOW_REQUIRE_PEERS` names the peer (`.ci/run` installs LAMMPS and
@@ -126,13 +127,57 @@ fn lammps_fig3_block_matches_geoflow_without_cohesion() {
         .expect("computed");
     let _ = std::fs::remove_dir_all(&out);
     for t in [0.1, 0.5, 1.0] {
-        let l = harness::fig3::sample_at(&pair.lammps.samples, t).expect("LAMMPS sample");
+        let l = harness::fig3::sample_at(&pair.peer.samples, t).expect("LAMMPS sample");
         let s = pair
             .geoflow
-            .scores_against(&l.profile, &pair.lammps.profile0, t, b.h_f)
+            .scores_against(&l.profile, &pair.peer.profile0, t, b.h_f)
             .expect("scores");
         assert!(s.iou_changed >= 0.9, "t = {t}: {s:?}");
         assert!(s.front_advance_error <= 0.1, "t = {t}: {s:?}");
+    }
+}
+
+/// The Figure 3 DEM block (`ci` size) in LIGGGHTS **with** SJKR cohesion (2D discs,
+/// `soft_particles yes` for the 1 MPa material), beside geoflow on LIGGGHTS's law (k_t = 8G*,
+/// restitution e matching γ_n) from the same packing: IoU of the changed regions ≥ 0.88 and
+/// front advance error ≤ 12 % at every snapshot time. Measured (ci, 2 cores): IoU 0.999 / 0.967
+/// / 0.945 and front advance error 0 / 5.6 / 0 % at 0.1 / 0.5 / 1.0 s; 5.6 % is one 0.25 m
+/// profile column of the 4.5 m advance, so the front band is two columns and the IoU band twice
+/// the measured 1 − IoU. What is left between the codes is LIGGGHTS's sliding rule and its
+/// Coulomb limit with cohesion (both noted in the report) and round-off grown by collisions. A
+/// translation error moves far more: the 3D density basis (LIGGGHTS's 2D mass is π r² ρ) would
+/// give grains 0.17× the mass and a 6× faster drag rate, a wrong `fix viscous` coefficient
+/// moves the 1 s front by metres (the LAMMPS test above). Cost: ~3,300 discs × 2,000 steps,
+/// ~11 s LIGGGHTS and ~2 s geoflow on 2 cores, plus the shared `ci` packing.
+#[test]
+fn liggghts_fig3_block_matches_geoflow_with_cohesion() {
+    if !peers::find(Peer::Liggghts).available() {
+        assert!(
+            !required(Peer::Liggghts),
+            "{}",
+            peers::missing(Peer::Liggghts)
+        );
+        eprintln!("skipped: {}", peers::missing(Peer::Liggghts));
+        return;
+    }
+    let b = harness::fig3::load_benchmark().expect("fig3.toml");
+    let (dp, _) = harness::fig3::default_params(&b).expect("params");
+    assert!(dp.cohesion > 0.0, "the Figure 3 scene has cohesion");
+    let out = std::env::temp_dir().join(format!("geoflow-fig3-liggghts-{}", std::process::id()));
+    let pair = harness::fig3_peers::run_liggghts(&b, "ci", 1.0, &dp, &out, false, true, true)
+        .expect("runs")
+        .expect("computed");
+    let _ = std::fs::remove_dir_all(&out);
+    assert_eq!(pair.peer.particles, pair.geoflow.particles);
+    assert!(pair.notes.iter().any(|n| n.contains("soft_particles")));
+    for t in [0.1, 0.5, 1.0] {
+        let l = harness::fig3::sample_at(&pair.peer.samples, t).expect("LIGGGHTS sample");
+        let s = pair
+            .geoflow
+            .scores_against(&l.profile, &pair.peer.profile0, t, b.h_f)
+            .expect("scores");
+        assert!(s.iou_changed >= 0.88, "t = {t}: {s:?}");
+        assert!(s.front_advance_error <= 0.12, "t = {t}: {s:?}");
     }
 }
 

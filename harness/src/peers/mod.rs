@@ -8,7 +8,8 @@
 //!   reads its dump back into the harness's [`ParticleSnapshot`],
 //!   so that every metric is computed by the same code for every code;
 //! - [`liggghts`] does the same for LIGGGHTS (Young's modulus, Poisson's ratio and restitution
-//!   in place of k_n, k_t, γ: the mapping and its mismatches are in that file).
+//!   in place of k_n, k_t, γ: the mapping and its mismatches are in that file), in 2D and 3D;
+//! - [`openfoam`] writes a CIP scene as an `interFoam` case and reads its α fields.
 //!
 //! Nothing here is needed to build or test geoflow: a missing peer is reported as missing
 //! ([`missing`]) and the caller goes on without it.
@@ -483,12 +484,33 @@ pub fn run_translation(
 }
 
 /// The particles as a LAMMPS/LIGGGHTS `atom_style sphere` data file: ids from 1 (geoflow's id
-/// plus one), `types[k]` per particle, diameter, density (mass / (4π/3 r³), as both codes compute
-/// the mass from it, in 2D too), position; velocities and angular velocities.
+/// plus one), `types[k]` per particle, diameter, density (mass / (4π/3 r³), from which the code
+/// computes the mass), position; velocities and angular velocities.
 pub(crate) fn data_file<const D: usize>(
     case: &DemCase<'_, D>,
     types: &[usize],
     title: &str,
+) -> String {
+    data_file_with(case, types, title, DensityBasis::Volume)
+}
+
+/// What the density column of a data file is per: LAMMPS 2022 computes the mass as 4π/3 r³ ρ in
+/// 2D too; LIGGGHTS 3.8 in `dimension 2` as π r² ρ (measured here: a 5 cm disc of density 2 read
+/// back with mass 157.08 = π · 25 · 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum DensityBasis {
+    /// ρ = m / (4π/3 r³).
+    Volume,
+    /// ρ = m / (π r²).
+    Area,
+}
+
+/// [`data_file`] with the density written per `basis`, so that the peer's mass is geoflow's.
+pub(crate) fn data_file_with<const D: usize>(
+    case: &DemCase<'_, D>,
+    types: &[usize],
+    title: &str,
+    basis: DensityBasis,
 ) -> String {
     use std::fmt::Write as _;
     let p = &case.sim.particles;
@@ -506,7 +528,10 @@ pub(crate) fn data_file<const D: usize>(
     let comp = |v: &Vect<D>, c: usize| if c < D { v[c] } else { 0.0 };
     for k in 0..p.len() {
         let r = p.radius[k];
-        let density = p.mass[k] / (4.0 * std::f64::consts::PI / 3.0 * r * r * r);
+        let density = match basis {
+            DensityBasis::Volume => p.mass[k] / (4.0 * std::f64::consts::PI / 3.0 * r * r * r),
+            DensityBasis::Area => p.mass[k] / (std::f64::consts::PI * r * r),
+        };
         let _ = writeln!(
             s,
             "{} {} {:?} {:?} {:?} {:?} {:?}",
@@ -535,6 +560,55 @@ pub(crate) fn data_file<const D: usize>(
         );
     }
     s
+}
+
+/// The atom types of a Stokes drag 3πηd given through `fix viscous` (one coefficient per type):
+/// the radii binned into at most `max_bins` equal-width bins, type t + 1 for bin t.
+#[derive(Clone, Debug)]
+pub(crate) struct DragTypes {
+    /// Type of each particle (from 1).
+    pub types: Vec<usize>,
+    /// `fix viscous` coefficient of type 1: 3πη times the diameter of its bin centre (kg/s).
+    pub gamma: f64,
+    /// `scale` factor of each further type (bin centre / bin-0 centre), type 2 first.
+    pub scales: Vec<f64>,
+    /// Largest relative error of a particle's drag coefficient (its radius against its bin's).
+    pub worst: f64,
+}
+
+/// Bins `radius` for a drag of viscosity `viscosity` (Pa·s) into at most `max_bins` types.
+pub(crate) fn drag_types(radius: &[f64], viscosity: f64, max_bins: usize) -> DragTypes {
+    let (rmin, rmax) = radius
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let bins = if rmax > rmin { max_bins.max(1) } else { 1 };
+    let width = (rmax - rmin) / bins as f64;
+    let centre = |t: usize| {
+        if bins == 1 {
+            rmin
+        } else {
+            rmin + (t as f64 + 0.5) * width
+        }
+    };
+    let mut worst = 0.0f64;
+    let types = radius
+        .iter()
+        .map(|&rk| {
+            let t = if bins == 1 {
+                0
+            } else {
+                (((rk - rmin) / width) as usize).min(bins - 1)
+            };
+            worst = worst.max((centre(t) - rk).abs() / rk);
+            t + 1
+        })
+        .collect();
+    DragTypes {
+        types,
+        gamma: 3.0 * std::f64::consts::PI * viscosity * 2.0 * centre(0),
+        scales: (1..bins).map(|t| centre(t) / centre(0)).collect(),
+        worst,
+    }
 }
 
 /// Reads a peer's dump back: the frames with ids shifted to geoflow's (id − 1) and the time of
@@ -571,6 +645,26 @@ mod tests {
             s,
             "unfix           a\nrun             100\nunfix           b\nrun             100\n"
         );
+    }
+
+    /// Binned drag: every particle within half a bin width of its type's radius, and the bin
+    /// coefficients 3πη d of the bin centres.
+    #[test]
+    fn drag_types_bin_the_radii() {
+        let r: Vec<f64> = (0..=100).map(|k| 0.1 + 0.001 * k as f64).collect();
+        let d = drag_types(&r, 2.0, 10);
+        assert_eq!(d.types.iter().copied().max(), Some(10));
+        assert_eq!(d.types[0], 1);
+        assert_eq!(d.scales.len(), 9);
+        let width = 0.1 / 10.0;
+        assert!(d.worst <= 0.5 * width / 0.1 + 1e-12, "{}", d.worst);
+        let c0 = 0.1 + 0.5 * width;
+        assert!((d.gamma - 3.0 * std::f64::consts::PI * 2.0 * 2.0 * c0).abs() < 1e-12);
+        assert!((d.scales[8] - (0.1 + 9.5 * width) / c0).abs() < 1e-12);
+        // One radius: one type, exact.
+        let d = drag_types(&[0.2, 0.2], 1.0, 32);
+        assert_eq!(d.types, vec![1, 1]);
+        assert!(d.scales.is_empty() && d.worst == 0.0);
     }
 
     #[test]
