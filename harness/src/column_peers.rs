@@ -1,5 +1,7 @@
 //! `harness column --peers`: the sand column run by LAMMPS and LIGGGHTS from the very packings
-//! geoflow runs, measured by the same pile code (`pile.rs`), side by side (issue 10).
+//! geoflow runs, measured by the same pile code (`pile.rs`), side by side (issue 10). YADE is
+//! not run: its Hertz–Mindlin springs do not map (`peers/yade.rs`); the report says why, with
+//! the numbers of a probe run on the installed YADE.
 //!
 //! Which parameter set each peer runs, and why:
 //! - **LAMMPS** (`gran/hertz/history`, see `peers/lammps.rs`) runs set 1, the paper literally
@@ -120,6 +122,9 @@ pub struct PeersReport {
     pub comparisons: Vec<Comparison>,
     /// Peers that were missing or could not run, with the reason.
     pub skipped: Vec<String>,
+    /// Peers not run because their model does not map, with the reason
+    /// ([`peers::yade::not_run_reason`]).
+    pub not_run: Vec<String>,
 }
 
 /// The peer of each set.
@@ -386,6 +391,16 @@ pub fn run(
             rep.comparisons.push(cmp);
         }
     }
+    // YADE: its Hertz–Mindlin springs do not map (peers/yade.rs); with --peers the probe
+    // measures why on the installed YADE (a few seconds).
+    let mut reason = peers::yade::not_run_reason(None);
+    if compute && peers::find(Peer::Yade).available() {
+        match peers::yade::run_probe(&out_dir.join("yade-probe")) {
+            Ok(p) => reason = peers::yade::not_run_reason(Some(&p)),
+            Err(e) => reason.push_str(&format!(" (The probe did not run: {e:#}.)")),
+        }
+    }
+    rep.not_run.push(reason);
     Ok(rep)
 }
 
@@ -437,6 +452,9 @@ pub fn markdown(rep: &PeersReport, compute: bool) -> String {
              (`harness peers check` says which peers are installed).\n",
             if compute { "" } else { " in the cache" }
         );
+        for s in &rep.not_run {
+            let _ = writeln!(md, "- {s}\n");
+        }
         return md;
     }
     let _ = writeln!(
@@ -452,7 +470,10 @@ pub fn markdown(rep: &PeersReport, compute: bool) -> String {
     for s in &rep.skipped {
         let _ = writeln!(md, "- skipped: {s}");
     }
-    if !rep.skipped.is_empty() {
+    for s in &rep.not_run {
+        let _ = writeln!(md, "- {s}");
+    }
+    if !rep.skipped.is_empty() || !rep.not_run.is_empty() {
         md.push('\n');
     }
     for c in &rep.comparisons {

@@ -1,6 +1,6 @@
 //! The sand column (`ci` size) run by LAMMPS and LIGGGHTS from geoflow's packing, through the
 //! translators of `harness/src/peers/`, measured by the same pile code; the Figure 3 block in
-//! LAMMPS and LIGGGHTS, its CIP scene in interFoam (issue 10).
+//! LAMMPS and LIGGGHTS, its CIP scene in interFoam; YADE's Hertz–Mindlin probed (issue 10).
 //!
 //! Each test needs its peer installed. Without it the test says so and passes, unless the
 //! environment variable `GEOFLOW_REQUIRE_PEERS` names the peer (`.ci/run` installs LAMMPS and
@@ -179,6 +179,33 @@ fn liggghts_fig3_block_matches_geoflow_with_cohesion() {
         assert!(s.iou_changed >= 0.88, "t = {t}: {s:?}");
         assert!(s.front_advance_error <= 0.12, "t = {t}: {s:?}");
     }
+}
+
+/// YADE's Hertz–Mindlin, the reason `harness column --peers` does not run it
+/// (`peers/yade.rs`), measured on the installed YADE: at fixed tangential slip a 4× overlap
+/// increase leaves the shear force unchanged (incremental spring; geoflow's total spring would
+/// double it: √4), and a sphere resting on a wall implies R_eff = R/2 (geoflow: R); two spheres
+/// give R_eff = R/2 in both (a check of the probe). References: `pkg/dem/HertzMindlin.cpp`
+/// (`shearElastic -= ks·v_s·dt`) and `Ig2_Wall_Sphere_ScGeom` (`radius1 = radius2 = R`).
+/// Measured with yade 2023.02a: ×1.006, R_eff/R = 0.50000, pair 1.00000. If a YADE release
+/// changes either, the test fails and the YADE translation should be reconsidered. Cost: ~3 s.
+#[test]
+fn yade_hertz_mindlin_differs_where_the_report_says() {
+    if !peers::find(Peer::Yade).available() {
+        assert!(!required(Peer::Yade), "{}", peers::missing(Peer::Yade));
+        eprintln!("skipped: {}", peers::missing(Peer::Yade));
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("geoflow-yade-probe-{}", std::process::id()));
+    let p = harness::peers::yade::run_probe(&dir).expect("probe runs");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!((p.overlap_ratio - 4.0).abs() < 0.05, "{p:?}");
+    assert!(
+        (p.shear_ratio - 1.0).abs() < 0.02,
+        "incremental shear: {p:?}"
+    );
+    assert!((p.wall_reff_ratio - 0.5).abs() < 1e-3, "wall R_eff: {p:?}");
+    assert!((p.pair_reff_ratio - 1.0).abs() < 1e-3, "pair R_eff: {p:?}");
 }
 
 /// The Figure 3 CIP scene (`ci` size, 0.25 m cells) in OpenFOAM interFoam against geoflow's

@@ -9,6 +9,8 @@
 //!   so that every metric is computed by the same code for every code;
 //! - [`liggghts`] does the same for LIGGGHTS (Young's modulus, Poisson's ratio and restitution
 //!   in place of k_n, k_t, γ: the mapping and its mismatches are in that file), in 2D and 3D;
+//! - [`yade`] says why YADE's Hertz–Mindlin does not map (incremental tangential spring,
+//!   R_eff = R/2 at walls) and measures both on the installed YADE;
 //! - [`openfoam`] writes a CIP scene as an `interFoam` case and reads its α fields.
 //!
 //! Nothing here is needed to build or test geoflow: a missing peer is reported as missing
@@ -17,6 +19,7 @@
 pub mod lammps;
 pub mod liggghts;
 pub mod openfoam;
+pub mod yade;
 
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
