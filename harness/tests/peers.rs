@@ -1,5 +1,6 @@
 //! The sand column (`ci` size) run by LAMMPS and LIGGGHTS from geoflow's packing, through the
-//! translators of `harness/src/peers/`, measured by the same pile code (issue 10).
+//! translators of `harness/src/peers/`, measured by the same pile code; the Figure 3 block in
+//! LAMMPS and LIGGGHTS, its CIP scene in interFoam; YADE's Hertz–Mindlin probed (issue 10).
 //!
 //! Each test needs its peer installed. Without it the test says so and passes, unless the
 //! environment variable `GEOFLOW_REQUIRE_PEERS` names the peer (`.ci/run` installs LAMMPS and
@@ -126,14 +127,85 @@ fn lammps_fig3_block_matches_geoflow_without_cohesion() {
         .expect("computed");
     let _ = std::fs::remove_dir_all(&out);
     for t in [0.1, 0.5, 1.0] {
-        let l = harness::fig3::sample_at(&pair.lammps.samples, t).expect("LAMMPS sample");
+        let l = harness::fig3::sample_at(&pair.peer.samples, t).expect("LAMMPS sample");
         let s = pair
             .geoflow
-            .scores_against(&l.profile, &pair.lammps.profile0, t, b.h_f)
+            .scores_against(&l.profile, &pair.peer.profile0, t, b.h_f)
             .expect("scores");
         assert!(s.iou_changed >= 0.9, "t = {t}: {s:?}");
         assert!(s.front_advance_error <= 0.1, "t = {t}: {s:?}");
     }
+}
+
+/// The Figure 3 DEM block (`ci` size) in LIGGGHTS **with** SJKR cohesion (2D discs,
+/// `soft_particles yes` for the 1 MPa material), beside geoflow on LIGGGHTS's law (k_t = 8G*,
+/// restitution e matching γ_n) from the same packing: IoU of the changed regions ≥ 0.88 and
+/// front advance error ≤ 12 % at every snapshot time. Measured (ci, 2 cores): IoU 0.999 / 0.967
+/// / 0.945 and front advance error 0 / 5.6 / 0 % at 0.1 / 0.5 / 1.0 s; 5.6 % is one 0.25 m
+/// profile column of the 4.5 m advance, so the front band is two columns and the IoU band twice
+/// the measured 1 − IoU. What is left between the codes is LIGGGHTS's sliding rule and its
+/// Coulomb limit with cohesion (both noted in the report) and round-off grown by collisions. A
+/// translation error moves far more: the 3D density basis (LIGGGHTS's 2D mass is π r² ρ) would
+/// give grains 0.17× the mass and a 6× faster drag rate, a wrong `fix viscous` coefficient
+/// moves the 1 s front by metres (the LAMMPS test above). Cost: ~3,300 discs × 2,000 steps,
+/// ~11 s LIGGGHTS and ~2 s geoflow on 2 cores, plus the shared `ci` packing.
+#[test]
+fn liggghts_fig3_block_matches_geoflow_with_cohesion() {
+    if !peers::find(Peer::Liggghts).available() {
+        assert!(
+            !required(Peer::Liggghts),
+            "{}",
+            peers::missing(Peer::Liggghts)
+        );
+        eprintln!("skipped: {}", peers::missing(Peer::Liggghts));
+        return;
+    }
+    let b = harness::fig3::load_benchmark().expect("fig3.toml");
+    let (dp, _) = harness::fig3::default_params(&b).expect("params");
+    assert!(dp.cohesion > 0.0, "the Figure 3 scene has cohesion");
+    let out = std::env::temp_dir().join(format!("geoflow-fig3-liggghts-{}", std::process::id()));
+    let pair = harness::fig3_peers::run_liggghts(&b, "ci", 1.0, &dp, &out, false, true, true)
+        .expect("runs")
+        .expect("computed");
+    let _ = std::fs::remove_dir_all(&out);
+    assert_eq!(pair.peer.particles, pair.geoflow.particles);
+    assert!(pair.notes.iter().any(|n| n.contains("soft_particles")));
+    for t in [0.1, 0.5, 1.0] {
+        let l = harness::fig3::sample_at(&pair.peer.samples, t).expect("LIGGGHTS sample");
+        let s = pair
+            .geoflow
+            .scores_against(&l.profile, &pair.peer.profile0, t, b.h_f)
+            .expect("scores");
+        assert!(s.iou_changed >= 0.88, "t = {t}: {s:?}");
+        assert!(s.front_advance_error <= 0.12, "t = {t}: {s:?}");
+    }
+}
+
+/// YADE's Hertz–Mindlin, the reason `harness column --peers` does not run it
+/// (`peers/yade.rs`), measured on the installed YADE: at fixed tangential slip a 4× overlap
+/// increase leaves the shear force unchanged (incremental spring; geoflow's total spring would
+/// double it: √4), and a sphere resting on a wall implies R_eff = R/2 (geoflow: R); two spheres
+/// give R_eff = R/2 in both (a check of the probe). References: `pkg/dem/HertzMindlin.cpp`
+/// (`shearElastic -= ks·v_s·dt`) and `Ig2_Wall_Sphere_ScGeom` (`radius1 = radius2 = R`).
+/// Measured with yade 2023.02a: ×1.006, R_eff/R = 0.50000, pair 1.00000. If a YADE release
+/// changes either, the test fails and the YADE translation should be reconsidered. Cost: ~3 s.
+#[test]
+fn yade_hertz_mindlin_differs_where_the_report_says() {
+    if !peers::find(Peer::Yade).available() {
+        assert!(!required(Peer::Yade), "{}", peers::missing(Peer::Yade));
+        eprintln!("skipped: {}", peers::missing(Peer::Yade));
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("geoflow-yade-probe-{}", std::process::id()));
+    let p = harness::peers::yade::run_probe(&dir).expect("probe runs");
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!((p.overlap_ratio - 4.0).abs() < 0.05, "{p:?}");
+    assert!(
+        (p.shear_ratio - 1.0).abs() < 0.02,
+        "incremental shear: {p:?}"
+    );
+    assert!((p.wall_reff_ratio - 0.5).abs() < 1e-3, "wall R_eff: {p:?}");
+    assert!((p.pair_reff_ratio - 1.0).abs() < 1e-3, "pair R_eff: {p:?}");
 }
 
 /// The Figure 3 CIP scene (`ci` size, 0.25 m cells) in OpenFOAM interFoam against geoflow's
