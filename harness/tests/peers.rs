@@ -29,7 +29,9 @@ fn compare(peer: Peer, set: &str) -> Option<column_peers::Comparison> {
     }
     let (b, _) = column::load().expect("column.toml");
     let law: Law = column::law_of(&b.sets[set], None).expect("law");
-    let out = std::env::temp_dir().join(format!("geoflow-peers-test-{}", std::process::id()));
+    // One folder per test (the tests run in parallel in one process; a shared folder was
+    // removed by the first to finish while the other still ran).
+    let out = std::env::temp_dir().join(format!("geoflow-peers-test-{}-{set}", std::process::id()));
     let rep = column_peers::run(
         &b,
         "ci",
