@@ -2,7 +2,7 @@
 //! in 2D and 3D, with the physics of LAMMPS `pair_style gran/hertz/history`, `fix wall/gran` and
 //! `fix nve/sphere`, so that runs compare with LAMMPS and LIGGGHTS number for number.
 //!
-//! - [`contact`]: the contact geometry and the sub-model slots (Hertz, tangential history,
+//! - [`contact`]: the contact geometry and the sub-model slots (Hertz or Hooke, tangential history,
 //!   rolling); [`effects`]: gravity, Stokes drag, SJKR cohesion — each its own file.
 //! - [`walls`]: planes, gates, the tube; [`neighbor`]: cell + Verlet list; [`sim`]: the step.
 //! - [`packing`]: deterministic particle generation and settling; [`timestep`]: dt bounds;

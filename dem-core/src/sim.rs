@@ -5,20 +5,23 @@
 //! 1. initial integrate: v += ½Δt F/m, x += Δt v, ω += ½Δt T/I     (`initial_integrate`)
 //! 2. t += Δt; walls removed at this time give up their contacts' elastic energy
 //! 3. neighbour check; rebuild + re-sort when a particle moved more than skin/2 ([`crate::neighbor`])
-//! 4. pair pass (parallel over pairs, each pair once): geometry → Hertz (+ damping slot) →
+//! 4. pair pass (parallel over pairs, each pair once): geometry → normal law (+ damping slot) →
 //!    history → Coulomb → cohesion → rolling; per-pair force on i, n × F_t and the rolling torque
 //! 5. particle pass (parallel over particles): gather the pair forces in partner-id order, walls
 //!    (in wall order), then gravity, then drag — only the effects the scene selected are compiled in
 //! 6. final integrate: v += ½Δt F/m, ω += ½Δt T/I
 //! 7. every `check_every` steps: non-finite check
 //!
-//! The step is `run_impl::<C, R, Dm, GRAVITY, DRAG>`: cohesion, rolling and damping models as
-//! types ([`crate::contact::Slots`]), gravity and drag as const flags. [`Simulation::run`] picks
-//! the instance once per call through nested generic functions, each matching one slot of the
-//! configuration and calling the next with the chosen type (`dispatch` → `with_rolling` →
-//! `with_damping` → `with_effects`), so a model the scene did not select is not in the loop and
-//! no function lists the combinations.
+//! The step is `run_impl::<C, R, Dm, N, GRAVITY, DRAG>`: cohesion, rolling, damping models and
+//! the normal law (Hertz or Hooke) as types ([`crate::contact::Slots`]), gravity and drag as
+//! const flags. [`Simulation::run`] picks the instance once per call through nested generic
+//! functions, each matching one slot of the configuration and calling the next with the chosen
+//! type (`dispatch` → `with_rolling` → `with_normal` → `with_damping` → `with_effects`), so a
+//! model the scene did not select is not in the loop and no function lists the combinations.
 
+use crate::contact::hertz::Hertz;
+use crate::contact::hooke::Hooke;
+use crate::contact::normal::{NormalLaw, NormalModel};
 use crate::contact::restitution_damping::{Damping, DampingModel, LammpsGamma, Restitution};
 use crate::contact::rolling::{NoRolling, Rolling, RollingModel};
 use crate::contact::rolling_cdt::Cdt;
@@ -57,6 +60,9 @@ pub struct SimConfig<const D: usize> {
     /// Damping form: LAMMPS γ_n, γ_t from `contact` (default) or a restitution coefficient.
     #[serde(default)]
     pub damping: DampingModel,
+    /// Normal law: Hertz (default, k_n in Pa) or Hooke (k_n in N/m) ([`crate::contact::normal`]).
+    #[serde(default)]
+    pub normal: NormalModel,
     /// Gravity, if selected.
     pub gravity: Option<Gravity<D>>,
     /// Stokes drag, if selected.
@@ -76,6 +82,7 @@ impl<const D: usize> Default for SimConfig<D> {
             cohesion: None,
             rolling: None,
             damping: DampingModel::LammpsGamma,
+            normal: NormalModel::Hertz,
             gravity: None,
             drag: None,
             check_every: 100,
@@ -153,10 +160,10 @@ pub struct Simulation<const D: usize> {
 /// A step-level operation instantiated for one selection of slots and effect flags.
 trait Instance<const D: usize> {
     type Out;
-    fn call<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn call<C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw, const G: bool, const DR: bool>(
         self,
         sim: &mut Simulation<D>,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
     ) -> Self::Out;
 }
 
@@ -165,12 +172,12 @@ struct RunSteps(u64);
 
 impl<const D: usize> Instance<D> for RunSteps {
     type Out = Result<(), DemError>;
-    fn call<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn call<C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw, const G: bool, const DR: bool>(
         self,
         sim: &mut Simulation<D>,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
     ) -> Self::Out {
-        sim.run_impl::<C, R, Dm, G, DR>(slots, self.0)
+        sim.run_impl::<C, R, Dm, N, G, DR>(slots, self.0)
     }
 }
 
@@ -179,12 +186,12 @@ struct Setup;
 
 impl<const D: usize> Instance<D> for Setup {
     type Out = ();
-    fn call<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn call<C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw, const G: bool, const DR: bool>(
         self,
         sim: &mut Simulation<D>,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
     ) {
-        sim.setup_impl::<C, R, Dm, G, DR>(slots)
+        sim.setup_impl::<C, R, Dm, N, G, DR>(slots)
     }
 }
 
@@ -239,7 +246,7 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// Chooses the cohesion slot, then the rolling slot ...
+    /// Chooses the cohesion slot, then the rolling slot, the normal law, the damping ...
     fn dispatch<I: Instance<D>>(&mut self, op: I) -> I::Out {
         match self.config.cohesion {
             None => self.with_rolling(op, NoCohesion),
@@ -250,18 +257,32 @@ impl<const D: usize> Simulation<D> {
     /// ... then the rolling slot ...
     fn with_rolling<I: Instance<D>, C: Cohesion>(&mut self, op: I, c: C) -> I::Out {
         match self.config.rolling {
-            None => self.with_damping(op, c, NoRolling),
-            Some(RollingModel::Epsd2 { mu_r }) => self.with_damping(op, c, Epsd2 { mu_r }),
-            Some(RollingModel::Cdt { mu_r }) => self.with_damping(op, c, Cdt { mu_r }),
+            None => self.with_normal(op, c, NoRolling),
+            Some(RollingModel::Epsd2 { mu_r }) => self.with_normal(op, c, Epsd2 { mu_r }),
+            Some(RollingModel::Cdt { mu_r }) => self.with_normal(op, c, Cdt { mu_r }),
         }
     }
 
-    /// ... then the damping slot ...
-    fn with_damping<I: Instance<D>, C: Cohesion, R: Rolling>(
+    /// ... then the normal law (before the damping, whose restitution form depends on it) ...
+    fn with_normal<I: Instance<D>, C: Cohesion, R: Rolling>(
         &mut self,
         op: I,
         c: C,
         r: R,
+    ) -> I::Out {
+        match self.config.normal {
+            NormalModel::Hertz => self.with_damping(op, c, r, Hertz),
+            NormalModel::Hooke => self.with_damping(op, c, r, Hooke),
+        }
+    }
+
+    /// ... then the damping slot ...
+    fn with_damping<I: Instance<D>, C: Cohesion, R: Rolling, N: NormalLaw>(
+        &mut self,
+        op: I,
+        c: C,
+        r: R,
+        normal: N,
     ) -> I::Out {
         match self.config.damping {
             DampingModel::LammpsGamma => {
@@ -272,17 +293,19 @@ impl<const D: usize> Simulation<D> {
                         cohesion: c,
                         rolling: r,
                         damping,
+                        normal,
                     },
                 )
             }
             DampingModel::Restitution { e } => {
-                let damping = Restitution::new(e);
+                let damping = Restitution::for_law::<N>(e);
                 self.with_effects(
                     op,
                     Slots {
                         cohesion: c,
                         rolling: r,
                         damping,
+                        normal,
                     },
                 )
             }
@@ -290,25 +313,32 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// ... then the gravity and drag flags, and calls the instance.
-    fn with_effects<I: Instance<D>, C: Cohesion, R: Rolling, Dm: Damping>(
+    fn with_effects<I: Instance<D>, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
         &mut self,
         op: I,
-        s: Slots<C, R, Dm>,
+        s: Slots<C, R, Dm, N>,
     ) -> I::Out {
         match (self.config.gravity.is_some(), self.config.drag.is_some()) {
-            (false, false) => op.call::<C, R, Dm, false, false>(self, s),
-            (true, false) => op.call::<C, R, Dm, true, false>(self, s),
-            (false, true) => op.call::<C, R, Dm, false, true>(self, s),
-            (true, true) => op.call::<C, R, Dm, true, true>(self, s),
+            (false, false) => op.call::<C, R, Dm, N, false, false>(self, s),
+            (true, false) => op.call::<C, R, Dm, N, true, false>(self, s),
+            (false, true) => op.call::<C, R, Dm, N, false, true>(self, s),
+            (true, true) => op.call::<C, R, Dm, N, true, true>(self, s),
         }
     }
 
-    fn setup_impl<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn setup_impl<
+        C: Cohesion,
+        R: Rolling,
+        Dm: Damping,
+        N: NormalLaw,
+        const G: bool,
+        const DR: bool,
+    >(
         &mut self,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
     ) {
         self.rebuild();
-        self.compute_forces::<C, R, Dm, G, DR>(slots, false);
+        self.compute_forces::<C, R, Dm, N, G, DR>(slots, false);
         self.forces_ready = true;
         if self.initial_energy.is_none() {
             let e = self.energy();
@@ -316,13 +346,20 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    fn run_impl<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn run_impl<
+        C: Cohesion,
+        R: Rolling,
+        Dm: Damping,
+        N: NormalLaw,
+        const G: bool,
+        const DR: bool,
+    >(
         &mut self,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
         n: u64,
     ) -> Result<(), DemError> {
         if !self.forces_ready {
-            self.setup_impl::<C, R, Dm, G, DR>(slots);
+            self.setup_impl::<C, R, Dm, N, G, DR>(slots);
         }
         let dt = self.config.dt;
         for _ in 0..n {
@@ -339,7 +376,7 @@ impl<const D: usize> Simulation<D> {
                 self.rebuild();
             }
             self.neighbors.search_seconds += search.elapsed().as_secs_f64();
-            self.compute_forces::<C, R, Dm, G, DR>(slots, true);
+            self.compute_forces::<C, R, Dm, N, G, DR>(slots, true);
             self.final_integrate();
             if self.config.check_every > 0 && self.step.is_multiple_of(self.config.check_every) {
                 self.check()?;
@@ -413,20 +450,27 @@ impl<const D: usize> Simulation<D> {
     /// it never touches), rolling without history (the per-pair torque is stored), rolling with
     /// history (also the pair and wall rolling histories). The arithmetic of the forces does not
     /// depend on the chain.
-    fn compute_forces<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn compute_forces<
+        C: Cohesion,
+        R: Rolling,
+        Dm: Damping,
+        N: NormalLaw,
+        const G: bool,
+        const DR: bool,
+    >(
         &mut self,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
         update: bool,
     ) {
         self.pair_pass(slots, update);
-        self.particle_pass::<C, R, Dm, G, DR>(slots, update);
+        self.particle_pass::<C, R, Dm, N, G, DR>(slots, update);
     }
 
     /// The pair pass: every pair once. Generic over the contact slots only, so it is compiled
     /// once per contact law, not once more per gravity/drag flag.
-    fn pair_pass<C: Cohesion, R: Rolling, Dm: Damping>(
+    fn pair_pass<C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
         &mut self,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
         update: bool,
     ) {
         let np = self.neighbors.pi.len();
@@ -539,9 +583,16 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The particle pass: gather in partner-id order, then walls, gravity, drag; books the works.
-    fn particle_pass<C: Cohesion, R: Rolling, Dm: Damping, const G: bool, const DR: bool>(
+    fn particle_pass<
+        C: Cohesion,
+        R: Rolling,
+        Dm: Damping,
+        N: NormalLaw,
+        const G: bool,
+        const DR: bool,
+    >(
         &mut self,
-        slots: Slots<C, R, Dm>,
+        slots: Slots<C, R, Dm, N>,
         update: bool,
     ) {
         let dt = self.config.dt;
@@ -671,7 +722,8 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// Hertz and tangential spring energy of the contacts of wall `w` at time `t` (J).
+    /// Normal (Hertz or Hooke) and tangential spring energy of the contacts of wall `w` at time
+    /// `t` (J).
     fn wall_elastic_energy(&self, w: usize, t: f64) -> (f64, f64) {
         let wall = &self.walls[w];
         if !wall.active(t) {
@@ -681,17 +733,17 @@ impl<const D: usize> Simulation<D> {
         let p = &self.particles;
         let kn = self.config.contact.kn;
         let kt = self.config.contact.kt;
+        let law = self.config.normal;
         let mut en = 0.0;
         let mut et = 0.0;
         for a in 0..p.len() {
             if let Some(wc) = wall.contact(&p.x[a], p.radius[a], t) {
                 let delta = p.radius[a] - wc.r;
                 if delta > 0.0 {
-                    en += contact::hertz::elastic_energy(kn, wc.r_eff, delta);
+                    en += law.elastic_energy(kn, wc.r_eff, delta);
                     et += contact::tangential_history::spring_energy(
                         kt,
-                        wc.r_eff,
-                        delta,
+                        law.factor(delta, wc.r_eff),
                         &self.wall_hist[a * stride + w],
                     );
                 }
@@ -714,6 +766,7 @@ impl<const D: usize> Simulation<D> {
             }
         }
         let (kn, kt) = (self.config.contact.kn, self.config.contact.kt);
+        let law = self.config.normal;
         let nl = &self.neighbors;
         for k in 0..nl.pi.len() {
             let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
@@ -721,9 +774,12 @@ impl<const D: usize> Simulation<D> {
             let delta = ri + rj - (p.x[i] - p.x[j]).norm();
             if delta > 0.0 {
                 let r_eff = ri * rj / (ri + rj);
-                e.elastic_normal += contact::hertz::elastic_energy(kn, r_eff, delta);
-                e.elastic_tangential +=
-                    contact::tangential_history::spring_energy(kt, r_eff, delta, &nl.hist[k]);
+                e.elastic_normal += law.elastic_energy(kn, r_eff, delta);
+                e.elastic_tangential += contact::tangential_history::spring_energy(
+                    kt,
+                    law.factor(delta, r_eff),
+                    &nl.hist[k],
+                );
             }
         }
         for w in 0..self.walls.len() {
@@ -906,9 +962,9 @@ struct ContactSum<const D: usize> {
 /// slots only and kept out of line, so that the particle pass's gravity/drag instances share it:
 /// it is compiled once per contact law.
 #[inline(never)]
-fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping>(
+fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     gi: &GatherIn<'_, D>,
-    slots: &Slots<C, R, Dm>,
+    slots: &Slots<C, R, Dm, N>,
     a: usize,
     wh: &mut [Vect<D>],
     whr: &mut [Vector3<f64>],

@@ -43,7 +43,21 @@
 //!   binds only when the damping lowers the limit by more than ~20 % (ζ > 0.22, e.g. a
 //!   restitution e < 0.46; less often when t_R < t_c), and `auto` is then half the damped limit.
 //! - Above the limit: an error; between `auto` and the limit: a warning.
+//!
+//! **Hooke law** ([`crate::contact::hooke`], F = k_n δ, k_n in N/m; [`bounds_hooke`]): the
+//! contact is a linear oscillator, ω = √(k_n/m_eff) whatever the overlap, damping rate a = γ_n
+//! (LAMMPS γ_n in 1/s: c = m_eff γ_n) or a = 2|β(e)| ω (restitution, ζ = |β(e)|), contact time
+//! t_c = π/√(ω² − a²/4) (π/ω when over-damped, a bound the step still has to resolve), largest
+//! overlap at v_ref δ_max = v_ref/ω (undamped, an upper bound). The Verlet limit is the same
+//! damped bound 4/(√(a² + 4ω²) + a), for the pair (m_eff = m/2) and the wall contact (m_eff =
+//! m, ω lower by √2; the same a under γ_n, a ∝ ω under restitution), the smaller taken — which
+//! for a linear spring is always the pair, the bound decreasing in ω at fixed a. A linear spring has no
+//! elastic modulus, so the Rayleigh time does not apply (`t_rayleigh` = ∞) and
+//! `auto` = min(0.2 t_c, ½ dt_limit); undamped t_c ω = π, so 0.2 t_c = 0.31 × 2/ω. The paper's
+//! Figure 3 dt = 1e-4 s at d = 0.05 m, k_n = 1·10⁶ N/m is t_c/8 (accepted, no warning).
 
+use crate::contact::hooke;
+use crate::contact::normal::NormalModel;
 use crate::contact::restitution_damping::{beta, DampingModel};
 use crate::contact::ContactParams;
 use crate::particles::sphere_mass;
@@ -85,6 +99,16 @@ impl NormalDamping {
         }
     }
 
+    /// Damping rate a = c/m_eff (1/s) of a Hooke contact of angular frequency `omega`:
+    /// γ_n (LAMMPS γ_n in 1/s) or 2|β(e)| ω (restitution, linear-spring formula).
+    pub fn rate_hooke(&self, omega: f64) -> f64 {
+        match *self {
+            NormalDamping::None => 0.0,
+            NormalDamping::Gamma { gamma_n } => gamma_n,
+            NormalDamping::Restitution { e } => 2.0 * beta(e).abs() * omega,
+        }
+    }
+
     /// Damping rate a = c/m_eff (1/s) of a contact with Hertz factor √(R_eff δ) `polyhertz`
     /// and angular frequency `omega`.
     pub fn rate(&self, polyhertz: f64, omega: f64) -> f64 {
@@ -118,12 +142,21 @@ pub enum LimitContact {
     Wall,
 }
 
+/// Reads `null` (how JSON writes ∞) as ∞: the Hooke law has no Rayleigh time.
+fn inf_if_null<'de, De: serde::Deserializer<'de>>(d: De) -> Result<f64, De::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
 /// The bounds for a material and speed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TimeStepBounds {
-    /// Rayleigh time (s).
+    /// The normal law the bounds are for.
+    #[serde(default)]
+    pub law: NormalModel,
+    /// Rayleigh time (s); ∞ for the Hooke law (no elastic modulus).
+    #[serde(deserialize_with = "inf_if_null")]
     pub t_rayleigh: f64,
-    /// Hertz contact duration at v_ref (s).
+    /// Contact duration at v_ref (s): Hertz (Johnson), or the damped Hooke π/√(ω² − a²/4).
     pub t_contact: f64,
     /// min(0.2 × min(t_R, t_c), ½ dt_limit) (s).
     pub dt_auto: f64,
@@ -165,23 +198,61 @@ pub fn bounds(kn: f64, density: f64, poisson: f64, r_min: f64, v_ref: f64) -> Ti
     bounds_damped(kn, NormalDamping::None, density, poisson, r_min, v_ref)
 }
 
-/// The bounds of a configuration: [`bounds_damped`] with the damping of `contact` and `model`.
+/// The bounds of a configuration: [`bounds_damped`] (Hertz) or [`bounds_hooke`] (Hooke; the
+/// Poisson ratio is not used) with the damping of `contact` and `model`.
 pub fn bounds_for(
     contact: &ContactParams,
     model: DampingModel,
+    law: NormalModel,
     density: f64,
     poisson: f64,
     r_min: f64,
     v_ref: f64,
 ) -> TimeStepBounds {
-    bounds_damped(
-        contact.kn,
-        NormalDamping::of(contact, model),
-        density,
-        poisson,
+    let damping = NormalDamping::of(contact, model);
+    match law {
+        NormalModel::Hertz => bounds_damped(contact.kn, damping, density, poisson, r_min, v_ref),
+        NormalModel::Hooke => bounds_hooke(contact.kn, damping, density, r_min, v_ref),
+    }
+}
+
+/// Bounds for the Hooke law (module doc): spheres of smallest radius `r_min` and density
+/// `density`, spring constant `kn` (N/m), normal damping `damping`, approach speed `v_ref`.
+pub fn bounds_hooke(
+    kn: f64,
+    damping: NormalDamping,
+    density: f64,
+    r_min: f64,
+    v_ref: f64,
+) -> TimeStepBounds {
+    let m = sphere_mass(r_min, density);
+    let m_eff = 0.5 * m;
+    let v = v_ref.max(1e-6);
+    let omega = hooke::angular_frequency(kn, m_eff);
+    let omega_w = hooke::angular_frequency(kn, m);
+    let (a, a_w) = (damping.rate_hooke(omega), damping.rate_hooke(omega_w));
+    let t_contact = hooke::contact_time(kn, m_eff, a).unwrap_or(PI / omega);
+    let pair_limit = verlet_limit(omega, a);
+    let wall_limit = verlet_limit(omega_w, a_w);
+    let (dt_limit, limit_contact, zeta) = if wall_limit < pair_limit {
+        (wall_limit, LimitContact::Wall, 0.5 * a_w / omega_w)
+    } else {
+        (pair_limit, LimitContact::Pair, 0.5 * a / omega)
+    };
+    TimeStepBounds {
+        law: NormalModel::Hooke,
+        t_rayleigh: f64::INFINITY,
+        t_contact,
+        dt_auto: (0.2 * t_contact).min(0.5 * dt_limit),
+        dt_limit,
+        dt_limit_undamped: 2.0 / omega,
+        damping_ratio: zeta,
+        limit_contact,
+        delta_ref: v / omega,
+        delta_wall: v / omega_w,
         r_min,
-        v_ref,
-    )
+        v_ref: v,
+    }
 }
 
 /// Bounds as [`bounds`], with the normal contact damping `damping` in the hard limit (module
@@ -212,6 +283,7 @@ pub fn bounds_damped(
         (pair_limit, LimitContact::Pair, 0.5 * a / omega)
     };
     TimeStepBounds {
+        law: NormalModel::Hertz,
         t_rayleigh,
         t_contact,
         dt_auto: (0.2 * t_rayleigh.min(t_contact)).min(0.5 * dt_limit),
@@ -248,9 +320,18 @@ impl TimeStepBounds {
         if dt > self.dt_auto {
             let rule = if self.dt_auto < 0.2 * self.t_rayleigh.min(self.t_contact) {
                 "½ × the damped hard limit"
+            } else if self.law == NormalModel::Hooke {
+                "0.2·t_c"
             } else {
                 "0.2·min(t_R, t_c)"
             };
+            if self.law == NormalModel::Hooke {
+                return Ok(Some(format!(
+                    "dt = {dt:.3e} s is above the recommended {rule} = {:.3e} s (Hooke contact \
+                     time t_c = {:.3e} s) but below the hard limit {:.3e} s",
+                    self.dt_auto, self.t_contact, self.dt_limit
+                )));
+            }
             return Ok(Some(format!(
                 "dt = {dt:.3e} s is above the recommended {rule} = {:.3e} s \
                  (t_R = {:.3e} s, t_c = {:.3e} s) but below the hard limit {:.3e} s",
@@ -266,10 +347,20 @@ impl TimeStepBounds {
             LimitContact::Pair => format!("overlap {:.3e} m", self.delta_ref),
             LimitContact::Wall => format!("wall overlap {:.3e} m", self.delta_wall),
         };
-        let mut s = format!(
-            "Hertz stiffness at the {what} reached at v_ref = {:.3} m/s, R_min = {:.3e} m",
-            self.v_ref, self.r_min
-        );
+        let mut s = match self.law {
+            NormalModel::Hertz => format!(
+                "Hertz stiffness at the {what} reached at v_ref = {:.3} m/s, R_min = {:.3e} m",
+                self.v_ref, self.r_min
+            ),
+            NormalModel::Hooke => format!(
+                "Hooke stiffness k_n of the {} of smallest spheres, R_min = {:.3e} m",
+                match self.limit_contact {
+                    LimitContact::Pair => "pair",
+                    LimitContact::Wall => "wall contact",
+                },
+                self.r_min
+            ),
+        };
         if self.damping_ratio > 0.0 {
             s.push_str(&format!(
                 "; contact damping ratio ζ = {:.3} lowers it from {:.3e} s (ω dt ≤ 2(√(1+ζ²) − ζ))",
@@ -289,12 +380,15 @@ impl TimeStepBounds {
     /// large overlaps are the physics of the contact law but Hertz is far outside its range).
     pub fn overlap_warning(&self, threshold: f64) -> Option<String> {
         let ratio = self.predicted_overlap_ratio();
+        let law = match self.law {
+            NormalModel::Hertz => "Hertz is a small-strain law",
+            NormalModel::Hooke => "the linear spring stands for small overlaps",
+        };
         (ratio > threshold).then(|| {
             format!(
                 "the predicted largest overlap δ_max/R = {ratio:.2} at v_ref = {:.3} m/s exceeds \
-                 {threshold}: contacts this soft overlap by a large part of a radius (Hertz is a \
-                 small-strain law; grains may pass through each other); use a stiffer k_n if \
-                 that is not the intent",
+                 {threshold}: contacts this soft overlap by a large part of a radius ({law}; \
+                 grains may pass through each other); use a stiffer k_n if that is not the intent",
                 self.v_ref
             )
         })
@@ -454,7 +548,18 @@ mod tests {
             gamma_n,
             ..Default::default()
         };
-        assert_eq!(bounds_for(&c, DampingModel::LammpsGamma, rho, 0.3, r, v), b);
+        assert_eq!(
+            bounds_for(
+                &c,
+                DampingModel::LammpsGamma,
+                NormalModel::Hertz,
+                rho,
+                0.3,
+                r,
+                v
+            ),
+            b
+        );
     }
 
     #[test]
@@ -518,5 +623,115 @@ mod tests {
         assert!(stable < 1e-6, "0.9 × damped limit: |Δz|/ε = {stable}");
         assert!(unstable > 1e2, "1.1 × damped limit: |Δz|/ε = {unstable}");
         assert!(undamped > 1e2, "0.9 × undamped limit: |Δz|/ε = {undamped}");
+    }
+
+    #[test]
+    fn hooke_bounds_are_the_linear_oscillator_and_accept_the_papers_dt() {
+        // Reference: the linear oscillator (module doc): ω = √(k_n/m_eff), t_c = π/√(ω² − a²/4),
+        // a = γ_n; limit 4/(√(a² + 4ω²) + a); the paper's Fig. 3 dt = 1e-4 s at d = 0.05 m with
+        // k_n = 1e6 N/m is t_c/8 and must be accepted without a warning. Cost: nothing.
+        let (kn, rho, r) = (1.0e6, 2000.0, 0.025 * 0.85);
+        let v = (2.0f64 * 9.81 * 10.0).sqrt();
+        let b = bounds_hooke(kn, NormalDamping::Gamma { gamma_n: 0.001 }, rho, r, v);
+        let m_eff = 0.5 * sphere_mass(r, rho);
+        let omega = (kn / m_eff).sqrt();
+        assert_eq!(b.law, NormalModel::Hooke);
+        assert!(b.t_rayleigh.is_infinite());
+        assert!((b.t_contact * omega - PI).abs() < 1e-9, "{b:?}");
+        assert!((b.dt_limit - verlet_limit(omega, 0.001)).abs() < 1e-18);
+        assert_eq!(b.limit_contact, LimitContact::Pair);
+        assert!((b.delta_ref - v / omega).abs() < 1e-15);
+        assert_eq!(b.dt_auto, 0.2 * b.t_contact);
+        assert!(b.check(1.0e-4).unwrap().is_none(), "{b:?}");
+        let t_c_paper = PI * (0.5 * sphere_mass(0.025, rho) / kn).sqrt();
+        assert!((t_c_paper / 1.0e-4 - 8.0).abs() < 0.1, "t_c = {t_c_paper}");
+        // Strong γ_n damping (ζ = 5 at the pair): unlike Hertz, where the wall's larger a can
+        // bind, the pair binds (same a, larger ω), and the limit is ≈ 2/a.
+        let gamma_n = 10.0 * omega;
+        let d = bounds_hooke(kn, NormalDamping::Gamma { gamma_n }, rho, r, v);
+        assert_eq!(d.limit_contact, LimitContact::Pair);
+        assert!(d.dt_limit < 0.2 * b.dt_limit && d.dt_limit > 1.9 / gamma_n);
+        // Restitution: ζ = |β(e)|, independent of everything else.
+        let e = bounds_hooke(kn, NormalDamping::Restitution { e: 0.5 }, rho, r, v);
+        assert!((e.damping_ratio - beta(0.5).abs()).abs() < 1e-12);
+        let msg = b.check(1.01 * b.dt_limit).unwrap_err().to_string();
+        assert!(msg.contains("Hooke stiffness"), "{msg}");
+        let c = ContactParams {
+            kn,
+            gamma_n: 0.001,
+            ..Default::default()
+        };
+        let f = bounds_for(
+            &c,
+            DampingModel::LammpsGamma,
+            NormalModel::Hooke,
+            rho,
+            0.3,
+            r,
+            v,
+        );
+        assert_eq!(f.law, NormalModel::Hooke);
+        assert!((f.dt_limit / b.dt_limit - 1.0).abs() < 1e-14);
+        assert!((f.t_contact / b.t_contact - 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_hooke_limit_holds_for_the_real_step() {
+        // The dem-core step with the Hooke law: a sphere at rest on a plane under gravity,
+        // displaced by 1e-3 of its static overlap, γ_n critical (a = 2ω, ω² = k_n/m). Reference:
+        // the damped limit 4/(√(a² + 4ω²) + a) (module doc): at 0.9 × it the displacement
+        // decays, at 1.1 × it grows. Cost: 2 × 400 steps of one sphere.
+        use crate::contact::hooke::Hooke;
+        use crate::contact::normal::NormalLaw;
+        use crate::effects::gravity::Gravity;
+        use crate::walls::Wall;
+        use crate::{Particles, SimConfig, Simulation, Vect};
+        let (r, rho, kn, g) = (1.0e-3, 2650.0, 2.0e3, 9.81);
+        let m = sphere_mass(r, rho);
+        let ds = m * g / kn;
+        let omega = (kn / m).sqrt();
+        let gamma_n = 2.0 * omega;
+        let limit = verlet_limit(omega, gamma_n);
+        assert_eq!(Hooke::NAME, "hooke");
+        let growth = |dt: f64| -> f64 {
+            let eps = 1e-3 * ds;
+            let mut p = Particles::<3>::default();
+            p.push(Vect::<3>::new(0.0, 0.0, r - ds + eps), r, rho);
+            let cfg = SimConfig {
+                dt,
+                skin: 0.1 * r,
+                contact: ContactParams {
+                    kn,
+                    kt: 0.3 * kn,
+                    gamma_n,
+                    gamma_t: 0.0,
+                    mu: 0.0,
+                    limit_damping: false,
+                },
+                normal: NormalModel::Hooke,
+                gravity: Some(Gravity {
+                    g: Vect::<3>::new(0.0, 0.0, -g),
+                }),
+                check_every: 1,
+                ..Default::default()
+            };
+            let floor = Wall::plane("floor", Vect::<3>::zeros(), Vect::<3>::new(0.0, 0.0, 1.0));
+            let mut sim = Simulation::new(cfg, p, vec![floor]).unwrap();
+            let mut worst = 0.0f64;
+            for step in 0..400 {
+                if sim.run(1).is_err() {
+                    return f64::INFINITY;
+                }
+                let dev = (sim.particles.x[0][2] - (r - ds)).abs();
+                if step >= 350 {
+                    worst = worst.max(dev);
+                }
+            }
+            worst / eps
+        };
+        let stable = growth(0.9 * limit);
+        let unstable = growth(1.1 * limit);
+        assert!(stable < 1e-6, "0.9 × limit: |Δz|/ε = {stable}");
+        assert!(unstable > 1e2, "1.1 × limit: |Δz|/ε = {unstable}");
     }
 }

@@ -8,9 +8,10 @@
 //! built, and report the line of the offending field too.
 
 use crate::units::{
-    Acceleration, DampingCoeff, Density, Dimensionless, DynViscosity, Length, NonNegative,
-    Positive, Pressure, Quantity, Time, Velocity,
+    article, Acceleration, DampingCoeff, Density, Dimensionless, DynViscosity, EitherUnit, Length,
+    NonNegative, Positive, Pressure, Quantity, Rate, Stiffness, Time, Velocity,
 };
+use dem_core::contact::normal::NormalModel;
 use dem_core::contact::restitution_damping::DampingModel;
 use dem_core::contact::rolling::RollingModel;
 use dem_core::contact::ContactParams;
@@ -143,22 +144,55 @@ fn default_poisson() -> Spanned<Dimensionless> {
     Spanned::new(0..0, Dimensionless(0.3))
 }
 
-/// Grain material and contact law (LAMMPS `gran/hertz/history` parameters).
+/// A contact stiffness k_n, k_t: a pressure (Pa) under the Hertz law, a stiffness (N/m) under
+/// the Hooke law (`material.normal`); a plain number is SI of whichever applies.
+pub type ContactStiffness = EitherUnit<Pressure, Stiffness, true>;
+
+/// A LAMMPS damping constant γ_n, γ_t: 1/(m·s) under the Hertz law, 1/s under the Hooke law.
+pub type ContactGamma = EitherUnit<DampingCoeff, Rate, false>;
+
+/// `[material] normal`: the normal contact law.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NormalKind {
+    /// Hertz, F = k_n √(R_eff δ) δ, k_n in Pa (LAMMPS `gran/hertz/history`; the default).
+    Hertz,
+    /// Hooke (linear spring), F = k_n δ, k_n in N/m (LAMMPS `gran/hooke/history`).
+    Hooke,
+}
+
+impl NormalKind {
+    /// The dem-core model.
+    pub fn model(self) -> NormalModel {
+        match self {
+            NormalKind::Hertz => NormalModel::Hertz,
+            NormalKind::Hooke => NormalModel::Hooke,
+        }
+    }
+}
+
+/// Grain material and contact law (LAMMPS `gran/hertz/history` or `gran/hooke/history`
+/// parameters).
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
     /// Grain density (kg/m³).
     pub density: Positive<Density>,
-    /// Normal elastic constant k_n (Pa, LAMMPS Hertz units).
-    pub kn: Positive<Pressure>,
-    /// Tangential elastic constant k_t (Pa).
-    pub kt: Positive<Pressure>,
-    /// Normal damping γ_n (1/(m·s)); required unless `restitution` is given (then default 0).
+    /// Normal contact law: `"hertz"` (default) or `"hooke"`; sets the units of k_n, k_t, γ_n, γ_t.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gamma_n: Option<Spanned<NonNegative<DampingCoeff>>>,
-    /// Tangential damping γ_t (1/(m·s)); required unless `restitution` is given (then default 0).
+    pub normal: Option<Spanned<NormalKind>>,
+    /// Normal elastic constant k_n (Pa, LAMMPS Hertz units; N/m under `normal = "hooke"`).
+    pub kn: Spanned<ContactStiffness>,
+    /// Tangential elastic constant k_t (Pa; N/m under `normal = "hooke"`).
+    pub kt: Spanned<ContactStiffness>,
+    /// Normal damping γ_n (1/(m·s); 1/s under `normal = "hooke"`); required unless
+    /// `restitution` is given (then default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub gamma_t: Option<Spanned<NonNegative<DampingCoeff>>>,
+    pub gamma_n: Option<Spanned<ContactGamma>>,
+    /// Tangential damping γ_t (1/(m·s); 1/s under `normal = "hooke"`); required unless
+    /// `restitution` is given (then default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gamma_t: Option<Spanned<ContactGamma>>,
     /// Damping as a coefficient of restitution e in (0, 1] (LIGGGHTS Hertz damping), instead of
     /// non-zero γ_n, γ_t.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -388,12 +422,13 @@ pub struct Settle {
     /// Reuse a cached settled packing with the same parameters.
     #[serde(default = "yes")]
     pub cache: bool,
-    /// Normal contact damping γ_n while settling only (1/(m·s)), instead of the material's.
+    /// Normal contact damping γ_n while settling only (1/(m·s); 1/s under the Hooke law),
+    /// instead of the material's.
     #[serde(default)]
-    pub gamma_n: Option<NonNegative<DampingCoeff>>,
-    /// Tangential contact damping γ_t while settling only (1/(m·s)).
+    pub gamma_n: Option<Spanned<ContactGamma>>,
+    /// Tangential contact damping γ_t while settling only (1/(m·s); 1/s under the Hooke law).
     #[serde(default)]
-    pub gamma_t: Option<NonNegative<DampingCoeff>>,
+    pub gamma_t: Option<Spanned<ContactGamma>>,
     /// After settling, remove the spheres whose top (vertical + R) is above this level and
     /// settle again: a block of an exact height (e.g. the paper's 10 m) whatever the packing.
     #[serde(default)]
@@ -544,7 +579,11 @@ impl Scene {
 
 /// The damping form of `[material]` and (γ_n, γ_t): LAMMPS γ's (both required), or a restitution
 /// coefficient (γ's optional, default 0; a non-zero γ beside it is an error naming both fields).
-fn material_damping(cx: &Ctx<'_>, m: &Material) -> Result<(DampingModel, f64, f64), SceneError> {
+fn material_damping(
+    cx: &Ctx<'_>,
+    m: &Material,
+    law: NormalModel,
+) -> Result<(DampingModel, f64, f64), SceneError> {
     let gammas = [("gamma_n", &m.gamma_n), ("gamma_t", &m.gamma_t)];
     match &m.restitution {
         Some(e) => {
@@ -578,7 +617,7 @@ fn material_damping(cx: &Ctx<'_>, m: &Material) -> Result<(DampingModel, f64, f6
             let mut v = [0.0; 2];
             for (k, (name, g)) in gammas.into_iter().enumerate() {
                 match g {
-                    Some(g) => v[k] = g.get_ref().si(),
+                    Some(g) => v[k] = cx.law_value(g, &format!("material.{name}"), law)?,
                     None => {
                         let at = cx.text.find("[material]").unwrap_or(0);
                         return Err(cx.err(
@@ -586,7 +625,10 @@ fn material_damping(cx: &Ctx<'_>, m: &Material) -> Result<(DampingModel, f64, f6
                             &format!("material.{name}"),
                             format!(
                                 "missing field `{name}`: give the damping as gamma_n and gamma_t \
-                                 (1/(m·s), LAMMPS units), or as `restitution = e` with 0 < e ≤ 1"
+                                 ({}, LAMMPS units of the {} law), or as `restitution = e` with \
+                                 0 < e ≤ 1",
+                                law.gamma_unit(),
+                                law.name()
                             ),
                         ));
                     }
@@ -625,6 +667,56 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     fn err(&self, span: std::ops::Range<usize>, field: &str, msg: impl Into<String>) -> SceneError {
         invalid(self.path, self.text, span, field, msg.into())
+    }
+
+    /// The SI value of a contact constant whose unit depends on the normal law (k_n, k_t: Pa
+    /// for Hertz, N/m for Hooke; γ: 1/(m·s) for Hertz, 1/s for Hooke): a unit of the other law's
+    /// dimension is an error naming the field and both fixes.
+    fn law_value<A: Quantity, B: Quantity, const P: bool>(
+        &self,
+        v: &Spanned<EitherUnit<A, B, P>>,
+        field: &str,
+        law: NormalModel,
+    ) -> Result<f64, SceneError> {
+        let q = v.get_ref();
+        let (want, other) = match law {
+            NormalModel::Hertz => ((A::NAME, A::SI_UNIT), (B::NAME, B::SI_UNIT)),
+            NormalModel::Hooke => ((B::NAME, B::SI_UNIT), (A::NAME, A::SI_UNIT)),
+        };
+        match q.dimension() {
+            Some(d) if d == other.0 => {
+                let other_law = match law {
+                    NormalModel::Hertz => NormalModel::Hooke,
+                    NormalModel::Hooke => NormalModel::Hertz,
+                };
+                let default = if law == NormalModel::Hertz {
+                    " (the default)"
+                } else {
+                    ""
+                };
+                Err(self.err(
+                    v.span(),
+                    field,
+                    format!(
+                        "`{field}` = {} is {} {} ({}), the unit of the {} law, but the normal law \
+                         is `material.normal = \"{}\"`{default}, under which `{field}` is {} {} \
+                         in {}: write it in {}, or set `material.normal = \"{}\"`",
+                        q.text(),
+                        article(other.0),
+                        other.0,
+                        other.1,
+                        other_law.name(),
+                        law.name(),
+                        article(want.0),
+                        want.0,
+                        want.1,
+                        want.1,
+                        other_law.name()
+                    ),
+                ))
+            }
+            _ => Ok(q.si()),
+        }
     }
 
     fn vect<const D: usize, Q: Quantity>(
@@ -675,10 +767,14 @@ impl Scene {
         }
         let m = &self.material;
         let density = m.density.si();
-        let (damping, gamma_n, gamma_t) = material_damping(&cx, m)?;
+        let law = m
+            .normal
+            .as_ref()
+            .map_or(NormalModel::Hertz, |n| n.get_ref().model());
+        let (damping, gamma_n, gamma_t) = material_damping(&cx, m, law)?;
         let contact = ContactParams {
-            kn: m.kn.si(),
-            kt: m.kt.si(),
+            kn: cx.law_value(&m.kn, "material.kn", law)?,
+            kt: cx.law_value(&m.kt, "material.kt", law)?,
             gamma_n,
             gamma_t,
             mu: m.friction.si(),
@@ -929,7 +1025,7 @@ impl Scene {
                 format!("Poisson's ratio must be in [0, 0.5), got {nu}"),
             ));
         }
-        let bounds = timestep::bounds_for(&contact, damping, density, nu, r_min, v_ref);
+        let bounds = timestep::bounds_for(&contact, damping, law, density, nu, r_min, v_ref);
         let mut warnings = Vec::new();
         warnings.extend(bounds.overlap_warning(OVERLAP_WARNING));
         let dt = match *self.run.dt.get_ref() {
@@ -940,8 +1036,12 @@ impl Scene {
                         "run.dt",
                         format!(
                             "dt = \"auto\" gives {:e} s for these grains (smallest radius {:e} m, \
-                             density {:e} kg/m³, k_n {:e} Pa): check those values, or give dt",
-                            bounds.dt_auto, r_min, density, contact.kn
+                             density {:e} kg/m³, k_n {:e} {}): check those values, or give dt",
+                            bounds.dt_auto,
+                            r_min,
+                            density,
+                            contact.kn,
+                            law.stiffness_unit()
                         ),
                     ));
                 }
@@ -983,6 +1083,22 @@ impl Scene {
                 ));
             }
         }
+        let settle_gammas = match &self.settle {
+            Some(st) => {
+                let st = st.get_ref();
+                let mut g = [None, None];
+                for (k, (name, v)) in [("gamma_n", &st.gamma_n), ("gamma_t", &st.gamma_t)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if let Some(v) = v {
+                        g[k] = Some(cx.law_value(v, &format!("settle.{name}"), law)?);
+                    }
+                }
+                g
+            }
+            None => [None, None],
+        };
         let settle = self.settle.as_ref().map(|s| {
             let s = s.get_ref();
             SettleSpec {
@@ -992,8 +1108,8 @@ impl Scene {
                     t_max: s.t_max.si(),
                 },
                 drag: s.drag.map(|d| d.si()),
-                gamma_n: s.gamma_n.map(|d| d.si()),
-                gamma_t: s.gamma_t.map(|d| d.si()),
+                gamma_n: settle_gammas[0],
+                gamma_t: settle_gammas[1],
                 trim_above: s.trim_above.map(|t| t.si()),
             }
         });
@@ -1020,6 +1136,7 @@ impl Scene {
                 cohesion,
                 rolling,
                 damping,
+                normal: law,
                 gravity,
                 drag,
                 check_every: self.run.check_every.unwrap_or(100),

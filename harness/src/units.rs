@@ -241,6 +241,24 @@ quantity!(
 );
 
 quantity!(
+    /// A spring stiffness (force per length), stored in newtons per metre (N/m): the k_n, k_t of
+    /// the Hooke contact law (LAMMPS `gran/hooke/history`).
+    ///
+    /// Units: `N/m`, `kN/m`, `MN/m`.
+    Stiffness, "stiffness", "N/m", "1e6", "1e6 N/m",
+    [("N/m", 1.0), ("kN/m", 1e3), ("MN/m", 1e6)]
+);
+
+quantity!(
+    /// A rate (per time), stored in 1/s: the γ_n, γ_t of the Hooke contact law (LAMMPS
+    /// `gran/hooke/history`).
+    ///
+    /// Units: `1/s`, `s^-1`.
+    Rate, "rate", "1/s", "50", "50 1/s",
+    [("1/s", 1.0), ("s^-1", 1.0)]
+);
+
+quantity!(
     /// A dimensionless number (ratio, coefficient of friction or restitution,
     /// Poisson's ratio, ...).
     ///
@@ -261,7 +279,161 @@ const ALL_DIMENSIONS: &[(&str, &[(&str, f64)])] = &[
     (Acceleration::NAME, Acceleration::UNITS),
     (DynViscosity::NAME, DynViscosity::UNITS),
     (DampingCoeff::NAME, DampingCoeff::UNITS),
+    (Stiffness::NAME, Stiffness::UNITS),
+    (Rate::NAME, Rate::UNITS),
 ];
+
+/// A value whose dimension depends on another field: `A` or `B`, as written. The contact
+/// constants are the example: k_n is a pressure (`A` = [`Pressure`]) under the Hertz law and a
+/// stiffness (`B` = [`Stiffness`]) under the Hooke law, and the scene's `material.normal` says
+/// which. Reading accepts a plain number (SI of whichever applies) or a string in a unit of
+/// either dimension, and remembers which; the scene builder then refuses a unit that does not
+/// fit the law, naming the field ([`EitherUnit::dimension`]). Finiteness and the sign bound
+/// (`> 0` with `POSITIVE`, else `≥ 0`) are checked while reading, as for [`Positive`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct EitherUnit<A, B, const POSITIVE: bool> {
+    si: f64,
+    /// The dimension name of the unit written (`None`: a plain number or no unit).
+    dimension: Option<&'static str>,
+    /// The value as written (for messages).
+    text: String,
+    _q: PhantomData<(A, B)>,
+}
+
+impl<A: Quantity, B: Quantity, const POSITIVE: bool> EitherUnit<A, B, POSITIVE> {
+    /// The value in SI units of the dimension it was written in (or of the one that applies,
+    /// for a plain number).
+    pub fn si(&self) -> f64 {
+        self.si
+    }
+
+    /// The dimension the value was written in: `Some(A::NAME)`, `Some(B::NAME)`, or `None` for a
+    /// plain number.
+    pub fn dimension(&self) -> Option<&'static str> {
+        self.dimension
+    }
+
+    /// The value as written in the file (a number or a quoted string).
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    fn bound() -> Bound {
+        if POSITIVE {
+            Bound::Positive
+        } else {
+            Bound::NonNegative
+        }
+    }
+
+    fn read(input: Input<'_>) -> Result<Self, UnitError> {
+        let text = input.to_string();
+        if let Input::Num(v) = input {
+            let q = check_value::<A>(v, &input, Self::bound())?;
+            return Ok(Self {
+                si: q.si(),
+                dimension: None,
+                text,
+                _q: PhantomData,
+            });
+        }
+        let unit_given = match &input {
+            Input::Str(s) => split_number(s).is_some_and(|(_, u)| !u.is_empty()),
+            Input::Num(_) => false,
+        };
+        let first = parse::<A>(
+            match &input {
+                Input::Str(s) => Input::Str(s),
+                Input::Num(v) => Input::Num(*v),
+            },
+            Self::bound(),
+        );
+        let wrong_unit = |e: &UnitError| {
+            matches!(
+                e.kind(),
+                UnitErrorKind::WrongDimension | UnitErrorKind::UnknownUnit
+            )
+        };
+        match first {
+            Ok(q) => Ok(Self {
+                si: q.si(),
+                dimension: unit_given.then_some(A::NAME),
+                text,
+                _q: PhantomData,
+            }),
+            Err(ea) if wrong_unit(&ea) => match parse::<B>(input, Self::bound()) {
+                Ok(q) => Ok(Self {
+                    si: q.si(),
+                    dimension: Some(B::NAME),
+                    text,
+                    _q: PhantomData,
+                }),
+                Err(eb) if wrong_unit(&eb) => Err(UnitError {
+                    kind: ea.kind(),
+                    message: format!(
+                        "{} (or, where the field's law takes one, {} {} in {}, e.g. \"{}\")",
+                        ea.message(),
+                        article(B::NAME),
+                        B::NAME,
+                        B::SI_UNIT,
+                        B::EXAMPLE_WITH_UNIT
+                    ),
+                }),
+                Err(eb) => Err(eb),
+            },
+            Err(ea) => Err(ea),
+        }
+    }
+}
+
+impl<A: Quantity, B: Quantity, const POSITIVE: bool> Serialize for EitherUnit<A, B, POSITIVE> {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_f64(self.si)
+    }
+}
+
+struct EitherVisitor<A, B, const POSITIVE: bool>(PhantomData<(A, B)>);
+
+impl<A: Quantity, B: Quantity, const POSITIVE: bool> Visitor<'_> for EitherVisitor<A, B, POSITIVE> {
+    type Value = EitherUnit<A, B, POSITIVE>;
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} {} or {} {}: a number in SI or a string like \"{}\" or \"{}\"",
+            article(A::NAME),
+            A::NAME,
+            article(B::NAME),
+            B::NAME,
+            A::EXAMPLE_WITH_UNIT,
+            B::EXAMPLE_WITH_UNIT
+        )
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<Self::Value, E> {
+        EitherUnit::read(Input::Num(v)).map_err(E::custom)
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<Self::Value, E> {
+        self.visit_f64(v as f64)
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<Self::Value, E> {
+        self.visit_f64(v as f64)
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Self::Value, E> {
+        EitherUnit::read(Input::Str(v)).map_err(E::custom)
+    }
+}
+
+impl<'de, A: Quantity, B: Quantity, const POSITIVE: bool> Deserialize<'de>
+    for EitherUnit<A, B, POSITIVE>
+{
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer.deserialize_any(EitherVisitor::<A, B, POSITIVE>(PhantomData))
+    }
+}
 
 /// A quantity that is strictly greater than zero (checked when built or
 /// read). Reads and writes exactly like the inner quantity.
@@ -412,7 +584,8 @@ impl<Q: Quantity> Visitor<'_> for QuantityVisitor<Q> {
     }
 }
 
-fn article(name: &str) -> &'static str {
+/// "a" or "an" before a dimension name in messages.
+pub fn article(name: &str) -> &'static str {
     match name.chars().next() {
         Some('a' | 'e' | 'i' | 'o' | 'u') => "an",
         _ => "a",

@@ -473,3 +473,84 @@ fn rolling_resistance_is_read_and_checked() {
     assert!(m.contains("mu_r"), "{m}");
     parse_err(&with(r#"{ model = "cdt", mu_r = -0.1 }"#), 16);
 }
+
+// The normal law `[material] normal = "hertz" | "hooke"` (docs/scenes.md): the units of k_n,
+// k_t (Pa | N/m) and γ_n, γ_t (1/(m·s) | 1/s) follow it.
+
+/// Paper Table 1 read as Hooke: k_n = 1·10⁶ N/m, k_t = 0.29·10⁶ N/m, γ in 1/s.
+fn table1_hooke() -> String {
+    let t = edit(
+        TABLE1_2D,
+        "density = 2000",
+        "density = 2000\nnormal = \"hooke\"",
+    );
+    let t = edit(&t, "kn = \"1 MPa\"", "kn = \"1e6 N/m\"");
+    let t = edit(&t, "kt = \"0.29 MPa\"", "kt = \"0.29e6 N/m\"");
+    edit(&t, "gamma_n = 0.001", "gamma_n = \"0.001 1/s\"")
+}
+
+#[test]
+fn hooke_law_is_read_with_its_units_and_the_papers_dt_is_accepted() {
+    use dem_core::contact::normal::NormalModel;
+    let b = build_ok::<2>(&table1_hooke());
+    assert_eq!(b.config.normal, NormalModel::Hooke);
+    assert_eq!((b.config.contact.kn, b.config.contact.kt), (1.0e6, 0.29e6));
+    assert_eq!(b.config.contact.gamma_n, 0.001);
+    assert_eq!(b.bounds.law, NormalModel::Hooke);
+    assert!(b.warnings.is_empty(), "{:?}", b.warnings);
+    // Plain numbers are SI of the law's unit; the default law is Hertz.
+    let plain = edit(&table1_hooke(), "kn = \"1e6 N/m\"", "kn = 1e6");
+    assert_eq!(build_ok::<2>(&plain).config.contact.kn, 1.0e6);
+    assert_eq!(build_ok::<2>(TABLE1_2D).config.normal, NormalModel::Hertz);
+}
+
+#[test]
+fn stiffness_in_the_other_laws_unit_names_the_field_and_the_fix() {
+    // Hertz (default) with k_n in N/m: line 11 is `kn`.
+    let text = edit(TABLE2_3D, "kn = \"10 MPa\"", "kn = \"1e4 N/m\"");
+    assert_line_holds(&text, 11, "kn");
+    let (line, field, m) = build_err::<3>(&text);
+    assert_eq!((line, field.as_str()), (11, "material.kn"));
+    assert!(
+        m.contains("is a stiffness (N/m)")
+            && m.contains("write it in Pa")
+            && m.contains("`material.normal = \"hooke\"`"),
+        "{m}"
+    );
+    // Hooke with k_t in Pa: line 13 of the Hooke scene is `kt`.
+    let text = edit(&table1_hooke(), "kt = \"0.29e6 N/m\"", "kt = \"0.29 MPa\"");
+    assert_line_holds(&text, 13, "kt");
+    let (line, field, m) = build_err::<2>(&text);
+    assert_eq!((line, field.as_str()), (13, "material.kt"));
+    assert!(
+        m.contains("is a pressure (Pa)")
+            && m.contains("write it in N/m")
+            && m.contains("`material.normal = \"hertz\"`"),
+        "{m}"
+    );
+    // Hooke with γ_n in 1/(m·s) (line 14), and a settling γ in 1/s under Hertz.
+    let text = edit(
+        &table1_hooke(),
+        "gamma_n = \"0.001 1/s\"",
+        "gamma_n = \"0.001 1/(m s)\"",
+    );
+    let (line, field, m) = build_err::<2>(&text);
+    assert_eq!((line, field.as_str()), (14, "material.gamma_n"));
+    assert!(m.contains("write it in 1/s"), "{m}");
+    let text = format!("{TABLE2_3D}\n[settle]\nt_max = \"1 s\"\ngamma_n = \"10 1/s\"\n");
+    let (_, field, m) = build_err::<3>(&text);
+    assert_eq!(field, "settle.gamma_n");
+    assert!(m.contains("write it in 1/(m s)"), "{m}");
+    // A unit of neither dimension is refused while parsing, naming both.
+    let text = edit(TABLE2_3D, "kn = \"10 MPa\"", "kn = \"10 m\"");
+    let m = parse_err(&text, 11);
+    assert!(m.contains("stiffness in N/m"), "{m}");
+    // An unknown law is refused while parsing, listing the two.
+    let text = edit(
+        TABLE2_3D,
+        "density = \"2650 kg/m^3\"",
+        "density = \"2650 kg/m^3\"\nnormal = \"linear\"",
+    );
+    let m = parse_err(&text, 11);
+    assert!(m.contains("hertz") && m.contains("hooke"), "{m}");
+}

@@ -13,22 +13,37 @@
 //! ([`LammpsGamma`](super::restitution_damping::LammpsGamma), the default), or the LIGGGHTS restitution form.
 //!
 //! Elastic energy of the Hertz spring: U = (2/5) k_n √R_eff δ^(5/2) (∫ k_n √R_eff δ^(3/2) dδ).
+//!
+//! [`Hertz`] is the default of the normal-law slot ([`super::normal`]): stiffness factor
+//! p = √(R_eff δ), linearised stiffness dF/dδ = 3/2 k_n √(R_eff δ). The linear alternative is
+//! [`super::hooke`].
 
+use super::normal::{self, NormalForce, NormalLaw};
 use super::restitution_damping::Damping;
 use super::{ContactParams, Geometry};
 
-/// Normal force of one contact, split into its parts.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NormalForce {
-    /// √(δ R_eff): the Hertz factor that also scales the tangential force.
-    pub polyhertz: f64,
-    /// Elastic part √(δ R_eff) k_n δ (N, ≥ 0).
-    pub elastic: f64,
-    /// Damping part (N): −√(δ R_eff) m_eff γ_n v_n with LAMMPS γ damping, the damping slot's force
-    /// in general.
-    pub damping: f64,
-    /// elastic + damping, clipped at 0 under `limit_damping` (N, positive = repulsive).
-    pub total: f64,
+/// √(5/6), the factor of the LIGGGHTS Hertz damping (see [`super::restitution_damping`]).
+const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_9;
+
+/// The Hertz normal law (the default slot; see the module doc).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Hertz;
+
+impl NormalLaw for Hertz {
+    const NAME: &'static str = "hertz";
+    const RESTITUTION_SCALE: f64 = SQRT_FIVE_SIXTHS;
+    #[inline(always)]
+    fn factor(delta: f64, r_eff: f64) -> f64 {
+        (delta * r_eff).sqrt()
+    }
+    #[inline(always)]
+    fn stiffness(kn: f64, factor: f64) -> f64 {
+        1.5 * kn * factor
+    }
+    #[inline]
+    fn elastic_energy(kn: f64, r_eff: f64, delta: f64) -> f64 {
+        elastic_energy(kn, r_eff, delta)
+    }
 }
 
 /// The Hertz normal force of a contact with the damping of slot `dm` (see the module doc).
@@ -38,20 +53,7 @@ pub fn normal_force<const D: usize, Dm: Damping>(
     dm: &Dm,
     g: &Geometry<D>,
 ) -> NormalForce {
-    let polyhertz = (g.delta * g.r_eff).sqrt();
-    let elastic = polyhertz * p.kn * g.delta;
-    let mut damping = dm.normal(p, g, polyhertz);
-    let mut total = elastic + damping;
-    if p.limit_damping && total < 0.0 {
-        total = 0.0;
-        damping = -elastic;
-    }
-    NormalForce {
-        polyhertz,
-        elastic,
-        damping,
-        total,
-    }
+    normal::normal_force::<D, Hertz, Dm>(p, dm, g)
 }
 
 /// Elastic energy (2/5) k_n √R_eff δ^(5/2) stored in a Hertz contact (J).

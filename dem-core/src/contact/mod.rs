@@ -4,7 +4,7 @@
 //!
 //! | slot | model | file |
 //! |---|---|---|
-//! | normal elastic | Hertz | [`hertz`] |
+//! | normal elastic | Hertz (LAMMPS `gran/hertz/history`) or Hooke (`gran/hooke/history`) | [`normal`], [`hertz`], [`hooke`] |
 //! | damping (normal + tangential) | LAMMPS γ_n, γ_t, or a restitution coefficient (LIGGGHTS `hertz`) | [`restitution_damping`] |
 //! | tangential | history spring + damping, Coulomb truncation | [`tangential_history`] |
 //! | cohesion | none, or simplified JKR (LIGGGHTS `cohesion sjkr`) | [`crate::effects::sjkr_cohesion`] |
@@ -17,6 +17,8 @@
 //! cohesion, then the rolling torque (LIGGGHTS evaluates rolling after the tangential model).
 
 pub mod hertz;
+pub mod hooke;
+pub mod normal;
 pub mod restitution_damping;
 pub mod rolling;
 pub mod rolling_cdt;
@@ -25,21 +27,26 @@ pub mod tangential_history;
 
 use crate::effects::sjkr_cohesion::{Cohesion, NoCohesion};
 use crate::vector::{ang_cross, cross3, to3, Vect};
+use hertz::Hertz;
 use nalgebra::Vector3;
+use normal::NormalLaw;
 use restitution_damping::{Damping, LammpsGamma};
 use rolling::{NoRolling, Rolling, RollingInput};
 use serde::{Deserialize, Serialize};
 
-/// Contact parameters in LAMMPS `units si` conventions (`pair_style gran/hertz/history`).
+/// Contact parameters in LAMMPS `units si` conventions (`pair_style gran/hertz/history`, or
+/// `gran/hooke/history` when the configuration selects the Hooke law: then the units in
+/// parentheses).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContactParams {
-    /// Normal elastic constant k_n (Pa; LAMMPS Hertz form F = √(δ R_eff) k_n δ).
+    /// Normal elastic constant k_n (Pa; LAMMPS Hertz form F = √(δ R_eff) k_n δ) (Hooke: N/m,
+    /// F = k_n δ).
     pub kn: f64,
-    /// Tangential elastic constant k_t (Pa).
+    /// Tangential elastic constant k_t (Pa) (Hooke: N/m).
     pub kt: f64,
-    /// Normal viscoelastic damping γ_n (1/(m·s)).
+    /// Normal viscoelastic damping γ_n (1/(m·s)) (Hooke: 1/s).
     pub gamma_n: f64,
-    /// Tangential viscoelastic damping γ_t (1/(m·s)).
+    /// Tangential viscoelastic damping γ_t (1/(m·s)) (Hooke: 1/s).
     pub gamma_t: f64,
     /// Coulomb friction coefficient μ.
     pub mu: f64,
@@ -70,7 +77,7 @@ pub struct Geometry<const D: usize> {
     pub r: f64,
     /// Overlap δ = R_i + R_j − r (> 0 in contact).
     pub delta: f64,
-    /// Effective radius in the Hertz factor √(δ R_eff).
+    /// Effective radius in the Hertz factor √(δ R_eff) (not read by the Hooke law).
     pub r_eff: f64,
     /// Effective mass m_i m_j/(m_i + m_j) (a wall: m_i).
     pub m_eff: f64,
@@ -172,20 +179,26 @@ pub struct Interaction<const D: usize> {
     pub rolling: Vector3<f64>,
 }
 
-/// The sub-model selection of a contact law: cohesion, rolling resistance and damping slots.
-/// `Slots::default()` is LAMMPS `gran/hertz/history`: no cohesion, no rolling, γ damping.
+/// The sub-model selection of a contact law: cohesion, rolling resistance, damping and normal-law
+/// slots. `Slots::default()` is LAMMPS `gran/hertz/history`: no cohesion, no rolling, γ damping,
+/// Hertz.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Slots<C, R, Dm> {
+pub struct Slots<C, R, Dm, N = Hertz> {
     /// Cohesion slot ([`crate::effects::sjkr_cohesion`]).
     pub cohesion: C,
     /// Rolling-resistance slot ([`rolling`]).
     pub rolling: R,
     /// Damping slot ([`restitution_damping`]).
     pub damping: Dm,
+    /// Normal-law slot ([`normal`]: [`Hertz`] or [`hooke::Hooke`]).
+    pub normal: N,
 }
 
 /// The LAMMPS `gran/hertz/history` selection.
 pub type LammpsSlots = Slots<NoCohesion, NoRolling, LammpsGamma>;
+
+/// The LAMMPS `gran/hooke/history` selection.
+pub type LammpsHookeSlots = Slots<NoCohesion, NoRolling, LammpsGamma, hooke::Hooke>;
 
 /// Evaluates one contact with the selected sub-models. `hist` is the contact's tangential
 /// history and `rolling_hist` its rolling history (touched only by a rolling model with
@@ -195,9 +208,9 @@ pub type LammpsSlots = Slots<NoCohesion, NoRolling, LammpsGamma>;
 /// the rolling model needs; both are computed by the caller, which knows whether it is a pair or
 /// a wall, and only when the slot is active.
 #[inline(always)]
-pub fn interact<const D: usize, C: Cohesion, R: Rolling, Dm: Damping>(
+pub fn interact<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     p: &ContactParams,
-    slots: &Slots<C, R, Dm>,
+    slots: &Slots<C, R, Dm, N>,
     g: &Geometry<D>,
     coh_area: impl FnOnce() -> f64,
     w_rel: impl FnOnce() -> Vector3<f64>,
@@ -206,9 +219,18 @@ pub fn interact<const D: usize, C: Cohesion, R: Rolling, Dm: Damping>(
     dt: f64,
     update_history: bool,
 ) -> Interaction<D> {
-    let nf = hertz::normal_force(p, &slots.damping, g);
+    let nf = normal::normal_force::<D, N, Dm>(p, &slots.damping, g);
     let damp_t = slots.damping.tangential(p, g, nf.polyhertz);
-    let ft = tangential_history::force(p, g, nf.total, damp_t, hist, dt, update_history);
+    let ft = tangential_history::force(
+        p,
+        g,
+        nf.polyhertz,
+        nf.total,
+        damp_t,
+        hist,
+        dt,
+        update_history,
+    );
     let f_coh = if C::ACTIVE {
         slots.cohesion.force(coh_area())
     } else {

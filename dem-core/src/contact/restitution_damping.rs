@@ -22,24 +22,36 @@
 //! the impact speed, and the factor 2√(5/6) maps it onto the Hertz law (measured in
 //! `dem-core/tests/restitution.rs`).
 //!
+//! **Restitution under the Hooke law** ([`super::hooke`], LIGGGHTS-PUBLIC
+//! `src/normal_model_hooke.h`: `gamman = sqrt(4 meff kn/(1 + (π/ln e)²))`): with S_n = k_n the
+//! linear spring–dashpot is exact, γ_n = −2 β √(k_n m_eff) (= √(4 m_eff k_n/(1 + π²/ln² e))),
+//! c_t = −2 β √(k_t m_eff) (LIGGGHTS `gammat = gamman`, which is the same number for its
+//! k_t = k_n). So in general the coefficients are 2 κ |β| √(S m_eff) with κ the law's
+//! [`NormalLaw::RESTITUTION_SCALE`] (√(5/6) Hertz, 1 Hooke) and S its linearised stiffness;
+//! [`Restitution::for_law`] builds the slot for a law.
+//!
 //! The tangential model ([`super::tangential_history`]) takes the tangential coefficient divided
 //! by the Hertz factor √(R_eff δ) (kg/(m·s)), so that the LAMMPS path keeps its exact arithmetic:
 //! [`Damping::tangential`] returns m_eff γ_t (LAMMPS) or c_t/√(R_eff δ) (restitution).
 
+use super::hertz::Hertz;
+use super::normal::NormalLaw;
 use super::{ContactParams, Geometry};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// √(5/6), the factor of the LIGGGHTS Hertz damping.
-const SQRT_FIVE_SIXTHS: f64 = 0.912_870_929_175_276_9;
-
 /// Damping slot of the contact law.
 pub trait Damping: Copy + Send + Sync {
-    /// Normal damping force along n (N, positive = repulsive) of a contact whose Hertz factor
-    /// √(R_eff δ) is `polyhertz`.
-    fn normal<const D: usize>(&self, p: &ContactParams, g: &Geometry<D>, polyhertz: f64) -> f64;
-    /// Tangential damping coefficient divided by the Hertz factor (kg/(m·s)): the tangential
-    /// damping force is −√(R_eff δ) · this · v_tr.
+    /// Normal damping force along n (N, positive = repulsive) of a contact under the normal law
+    /// `N` whose stiffness factor (√(R_eff δ) for Hertz, 1 for Hooke) is `polyhertz`.
+    fn normal<const D: usize, N: NormalLaw>(
+        &self,
+        p: &ContactParams,
+        g: &Geometry<D>,
+        polyhertz: f64,
+    ) -> f64;
+    /// Tangential damping coefficient divided by the stiffness factor (kg/(m·s) for Hertz,
+    /// kg/s for Hooke): the tangential damping force is −polyhertz · this · v_tr.
     fn tangential<const D: usize>(&self, p: &ContactParams, g: &Geometry<D>, polyhertz: f64)
         -> f64;
 }
@@ -50,7 +62,12 @@ pub struct LammpsGamma;
 
 impl Damping for LammpsGamma {
     #[inline(always)]
-    fn normal<const D: usize>(&self, p: &ContactParams, g: &Geometry<D>, polyhertz: f64) -> f64 {
+    fn normal<const D: usize, N: NormalLaw>(
+        &self,
+        p: &ContactParams,
+        g: &Geometry<D>,
+        polyhertz: f64,
+    ) -> f64 {
         -polyhertz * g.m_eff * p.gamma_n * g.vn
     }
     #[inline(always)]
@@ -66,20 +83,28 @@ pub fn beta(e: f64) -> f64 {
     l / (l * l + PI * PI).sqrt()
 }
 
-/// Damping given by a coefficient of restitution e in (0, 1] (see the module doc).
+/// Damping given by a coefficient of restitution e in (0, 1] (see the module doc), built for one
+/// normal law (its factor κ is folded into the coefficient).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Restitution {
     e: f64,
-    /// −2√(5/6) β ≥ 0, computed once.
+    /// −2κ β ≥ 0 (κ = √(5/6) for Hertz, 1 for Hooke), computed once.
     coef: f64,
 }
 
 impl Restitution {
-    /// The damping of restitution coefficient `e` (0 < e ≤ 1, checked by [`crate::Simulation::new`]).
+    /// The damping of restitution coefficient `e` (0 < e ≤ 1, checked by
+    /// [`crate::Simulation::new`]) for the Hertz law.
     pub fn new(e: f64) -> Self {
+        Self::for_law::<Hertz>(e)
+    }
+
+    /// The damping of restitution coefficient `e` for the normal law `N`: coefficient −2κ β with
+    /// κ = [`NormalLaw::RESTITUTION_SCALE`].
+    pub fn for_law<N: NormalLaw>(e: f64) -> Self {
         Self {
             e,
-            coef: -2.0 * SQRT_FIVE_SIXTHS * beta(e),
+            coef: -2.0 * N::RESTITUTION_SCALE * beta(e),
         }
     }
 
@@ -88,13 +113,14 @@ impl Restitution {
         self.e
     }
 
-    /// Normal damping coefficient 2√(5/6) |β| √(S_n m_eff), S_n = 1.5 k_n √(R_eff δ) (N·s/m).
+    /// Normal damping coefficient 2κ |β| √(S_n m_eff) (N·s/m) under the law `N`, S_n its
+    /// linearised stiffness (1.5 k_n √(R_eff δ) for Hertz, k_n for Hooke).
     #[inline(always)]
-    pub fn normal_coefficient(&self, kn: f64, polyhertz: f64, m_eff: f64) -> f64 {
-        self.coef * (1.5 * kn * polyhertz * m_eff).sqrt()
+    pub fn normal_coefficient<N: NormalLaw>(&self, kn: f64, polyhertz: f64, m_eff: f64) -> f64 {
+        self.coef * (N::stiffness(kn, polyhertz) * m_eff).sqrt()
     }
 
-    /// Tangential damping coefficient 2√(5/6) |β| √(S_t m_eff), S_t = k_t √(R_eff δ) (N·s/m).
+    /// Tangential damping coefficient 2κ |β| √(S_t m_eff), S_t = k_t · polyhertz (N·s/m).
     #[inline(always)]
     pub fn tangential_coefficient(&self, kt: f64, polyhertz: f64, m_eff: f64) -> f64 {
         self.coef * (kt * polyhertz * m_eff).sqrt()
@@ -103,8 +129,13 @@ impl Restitution {
 
 impl Damping for Restitution {
     #[inline(always)]
-    fn normal<const D: usize>(&self, p: &ContactParams, g: &Geometry<D>, polyhertz: f64) -> f64 {
-        -self.normal_coefficient(p.kn, polyhertz, g.m_eff) * g.vn
+    fn normal<const D: usize, N: NormalLaw>(
+        &self,
+        p: &ContactParams,
+        g: &Geometry<D>,
+        polyhertz: f64,
+    ) -> f64 {
+        -self.normal_coefficient::<N>(p.kn, polyhertz, g.m_eff) * g.vn
     }
     #[inline(always)]
     fn tangential<const D: usize>(
@@ -173,7 +204,7 @@ mod tests {
         let r = Restitution::new(1.0);
         let g = geom(-1.0, Vect::<3>::new(1.0, 0.0, 0.0));
         let p = ContactParams::default();
-        assert_eq!(r.normal(&p, &g, 1.0e-4), 0.0);
+        assert_eq!(r.normal::<3, Hertz>(&p, &g, 1.0e-4), 0.0);
         assert_eq!(r.tangential(&p, &g, 1.0e-4), 0.0);
     }
 
@@ -192,7 +223,7 @@ mod tests {
         let sn = 2.0 * (0.75 * p.kn) * ph; // 2 E* √(Rδ), E* = 3 k_n/4
         let gamma_n = -2.0 * (5.0f64 / 6.0).sqrt() * b * (sn * g.m_eff).sqrt();
         let expect_n = -gamma_n * g.vn;
-        let fd = r.normal(&p, &g, ph);
+        let fd = r.normal::<3, Hertz>(&p, &g, ph);
         assert_relative_eq!(fd, expect_n, max_relative = 1e-14);
         assert!(fd > 0.0, "approaching (v_n < 0): repulsive damping");
         let st = p.kt * ph;
@@ -207,9 +238,37 @@ mod tests {
         let g = geom(-0.7, Vect::<3>::new(0.2, 0.0, 0.0));
         let ph = (g.delta * g.r_eff).sqrt();
         assert_eq!(
-            LammpsGamma.normal(&p, &g, ph),
+            LammpsGamma.normal::<3, Hertz>(&p, &g, ph),
             -ph * g.m_eff * p.gamma_n * g.vn
         );
         assert_eq!(LammpsGamma.tangential(&p, &g, ph), g.m_eff * p.gamma_t);
+    }
+
+    #[test]
+    fn hooke_restitution_is_the_liggghts_linear_formula() {
+        // LIGGGHTS normal_model_hooke.h: γ_n = √(4 m_eff k_n/(1 + (π/ln e)²)) (N·s/m), the force
+        // −γ_n v_n; tangential coefficient from k_t alike (module doc). Stiffness factor p = 1.
+        use crate::contact::hooke::Hooke;
+        let p = ContactParams {
+            kn: 2.0e4,
+            kt: 5.7e3,
+            gamma_n: 0.0,
+            gamma_t: 0.0,
+            ..Default::default()
+        };
+        let e = 0.4;
+        let r = Restitution::for_law::<Hooke>(e);
+        let g = geom(-0.7, Vect::<3>::new(0.2, 0.0, 0.0));
+        let l = e.ln();
+        let gamma_n = (4.0 * g.m_eff * p.kn / (1.0 + (PI / l).powi(2))).sqrt();
+        assert_relative_eq!(
+            r.normal::<3, Hooke>(&p, &g, 1.0),
+            0.7 * gamma_n,
+            max_relative = 1e-14
+        );
+        let ct = (4.0 * g.m_eff * p.kt / (1.0 + (PI / l).powi(2))).sqrt();
+        assert_relative_eq!(r.tangential(&p, &g, 1.0), ct, max_relative = 1e-14);
+        // The Hertz slot of the same e differs by √(5/6) and the Hertz stiffness.
+        assert!(Restitution::new(e) != r);
     }
 }

@@ -4,7 +4,8 @@
 //! `pair_gran_hertz_history.cpp`, same in `fix_wall_gran.cpp`):
 //! 1. s ← s + v_tr Δt                              (only when the history is updated)
 //! 2. s ← s − (s·n) n                              (only when updated; |s| is not preserved)
-//! 3. F_t = −√(δ R_eff) (k_t s + m_eff γ_t v_tr)
+//! 3. F_t = −p (k_t s + m_eff γ_t v_tr), p the normal law's stiffness factor ([`super::normal`]):
+//!    √(δ R_eff) for Hertz, 1 for Hooke (LAMMPS `gran/hooke/history`)
 //! 4. if |F_t| > μ |F_n| (F_n with damping, without cohesion):
 //!    s ← (μ|F_n|/|F_t|)(s + m_eff γ_t v_tr/k_t) − m_eff γ_t v_tr/k_t,  F_t ← F_t μ|F_n|/|F_t|;
 //!    if |s| was 0 after step 1, F_t = 0 instead (LAMMPS `shrmag == 0` branch).
@@ -14,7 +15,8 @@
 //! for LAMMPS damping (the formulas above, with unchanged arithmetic) and c_t/√(δ R_eff) for the
 //! restitution form; steps 3 and 4 read m_eff γ_t as `damp`.
 //!
-//! Units: k_t in Pa, γ_t in 1/(m·s), `damp` in kg/(m·s), s in m. The history is reset to zero whenever the pair is
+//! Units: k_t in Pa, γ_t in 1/(m·s), `damp` in kg/(m·s) for Hertz (Hooke: k_t in N/m, γ_t in
+//! 1/s, `damp` in kg/s), s in m. The history is reset to zero whenever the pair is
 //! not touching. The history is not updated in the setup evaluation before the first step
 //! (LAMMPS `update->setupflag`), so the forces at step 0 use the stored history as it is.
 
@@ -22,11 +24,14 @@ use super::{ContactParams, Geometry};
 use crate::vector::Vect;
 
 /// Tangential force on particle i; updates the history `s` in place (see the module doc).
-/// `damp` is the tangential damping coefficient over √(δ R_eff) (m_eff γ_t for LAMMPS damping).
+/// `polyhertz` is the normal law's stiffness factor p (√(δ R_eff) for Hertz, 1 for Hooke) and
+/// `damp` the tangential damping coefficient over p (m_eff γ_t for LAMMPS damping).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn force<const D: usize>(
     p: &ContactParams,
     g: &Geometry<D>,
+    polyhertz: f64,
     fn_total: f64,
     damp: f64,
     s: &mut Vect<D>,
@@ -41,7 +46,6 @@ pub fn force<const D: usize>(
         let rsht = s.dot(&g.n);
         *s -= g.n * rsht;
     }
-    let polyhertz = (g.delta * g.r_eff).sqrt();
     let damp_v = g.vtr * damp;
     let mut ft = -(*s * p.kt + damp_v) * polyhertz;
     let fs = ft.norm();
@@ -61,11 +65,12 @@ pub fn force<const D: usize>(
     ft
 }
 
-/// Energy stored in the tangential spring, ½ k_t √(δ R_eff) |s|² (J). An approximation: the
-/// spring's stiffness changes with δ, so this is the energy at the current overlap.
+/// Energy stored in the tangential spring, ½ k_t p |s|² (J), p the normal law's stiffness factor
+/// (`factor`: √(δ R_eff) for Hertz, 1 for Hooke). For Hertz an approximation: the spring's
+/// stiffness changes with δ, so this is the energy at the current overlap; for Hooke exact.
 #[inline]
-pub fn spring_energy<const D: usize>(kt: f64, r_eff: f64, delta: f64, s: &Vect<D>) -> f64 {
-    0.5 * kt * (delta * r_eff).sqrt() * s.norm_squared()
+pub fn spring_energy<const D: usize>(kt: f64, factor: f64, s: &Vect<D>) -> f64 {
+    0.5 * kt * factor * s.norm_squared()
 }
 
 #[cfg(test)]
@@ -95,9 +100,9 @@ mod tests {
         };
         let mut s = Vect::<3>::new(0.0, 0.0, 1.0e-7); // a normal component to be projected out
         let v = Vect::<3>::new(0.1, -0.2, 0.0);
-        let ft = force(&p, &g(v), 1.0, 1.0e-5 * p.gamma_t, &mut s, 1.0e-5, true);
-        assert_relative_eq!(s, v * 1.0e-5, epsilon = 1e-20);
         let ph = (1.0e-5f64 * 5.0e-4).sqrt();
+        let ft = force(&p, &g(v), ph, 1.0, 1.0e-5 * p.gamma_t, &mut s, 1.0e-5, true);
+        assert_relative_eq!(s, v * 1.0e-5, epsilon = 1e-20);
         let expect = -(s * p.kt + v * (1.0e-5 * p.gamma_t)) * ph;
         assert_relative_eq!(ft, expect, max_relative = 1e-14);
     }
@@ -114,6 +119,7 @@ mod tests {
         let ft = force(
             &p,
             &g(Vect::<3>::zeros()),
+            (1.0e-5f64 * 5.0e-4).sqrt(),
             fn_total,
             0.0,
             &mut s,
@@ -139,9 +145,9 @@ mod tests {
         for damp in [1.0e-5 * p.gamma_t, 3.7e-2] {
             let mut s = Vect::<3>::new(2.0e-5, -1.0e-5, 0.0);
             let fn_total = 1.0e-3;
-            let ft = force(&p, &g(v), fn_total, damp, &mut s, 1.0e-5, true);
-            assert_relative_eq!(ft.norm(), 0.3 * fn_total, max_relative = 1e-12);
             let ph = (1.0e-5f64 * 5.0e-4).sqrt();
+            let ft = force(&p, &g(v), ph, fn_total, damp, &mut s, 1.0e-5, true);
+            assert_relative_eq!(ft.norm(), 0.3 * fn_total, max_relative = 1e-12);
             let again = -(s * p.kt + v * damp) * ph;
             assert_relative_eq!(again, ft, max_relative = 1e-10);
         }
@@ -155,6 +161,7 @@ mod tests {
         let _ = force(
             &p,
             &g(Vect::<3>::new(1.0, 0.0, 0.0)),
+            (1.0e-5f64 * 5.0e-4).sqrt(),
             1.0,
             1.0e-5 * p.gamma_t,
             &mut s,
