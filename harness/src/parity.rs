@@ -1,5 +1,6 @@
-//! Parity with real LAMMPS: `pair_style gran/hertz/history` + `fix wall/gran hertz/history` +
-//! `fix gravity` + `fix nve/sphere` (+ `fix enforce2d` in 2D).
+//! Parity with real LAMMPS: `pair_style gran/hertz/history` + `fix wall/gran hertz/history`
+//! (or both `gran/hooke/history`, dem-core's Hooke law) + `fix gravity` + `fix nve/sphere`
+//! (+ `fix enforce2d` in 2D).
 //!
 //! Reference: the golden fixtures in `data/fixtures/lammps/` (see its README.md), produced by
 //! `LAMMPS (29 Sep 2021 - Update 2)` (Debian 12 package `lammps 20220106.git7586adbb6a+ds1-2+b2`,
@@ -15,6 +16,8 @@
 //! | `parity3d_cyl` | 181 spheres, 3D | floor + `zcylinder` R_c = 0.0158 m (r_wall = −2 R_c) |
 //! | `parity3d_limit` | `data.parity3d`, 50× damping, pair `limit_damping` | floor, without `limit_damping` |
 //! | `parity2d` | 200 discs, 2D (`enforce2d`) | floor `yplane 0` |
+//! | `parity3d_hooke` | `data.parity3d`, `gran/hooke/history` (k_n = 2e4 N/m, γ_n = 5e3 1/s) | floor `zplane 0`, hooke |
+//! | `parity2d_hooke` | `data.parity2d`, `gran/hooke/history` (k_n = 1e6 N/m, γ_n = 1e3 1/s) | floor `yplane 0`, hooke |
 //!
 //! Tolerance: norm-wise relative error per atom (or contact), |a − b| ≤ 1e-10 · max(|b|, floor)
 //! ([`TOL`]). dem-core is not bit-identical to LAMMPS by design: it sums a particle's contacts
@@ -34,6 +37,7 @@
 //! single-threaded optimised. `harness/tests/lammps_parity.rs` runs every case as a cargo test.
 
 use anyhow::{anyhow, bail, ensure, Context};
+use dem_core::contact::normal::NormalModel;
 use dem_core::effects::gravity::Gravity;
 use dem_core::walls::{Curvature, Wall, WallShape};
 use dem_core::{Particles, SimConfig, Simulation, Vect};
@@ -43,7 +47,14 @@ use std::fmt;
 use std::path::PathBuf;
 
 /// The fixture cases, in report order.
-pub const CASES: &[&str] = &["parity3d", "parity3d_cyl", "parity3d_limit", "parity2d"];
+pub const CASES: &[&str] = &[
+    "parity3d",
+    "parity3d_cyl",
+    "parity3d_limit",
+    "parity2d",
+    "parity3d_hooke",
+    "parity2d_hooke",
+];
 
 /// Relative tolerance of the parity checks: a case passes when [`ParityReport::worst`] ≤ `TOL`
 /// and the contact sets match (see [`ParityReport::passed`]).
@@ -101,6 +112,8 @@ pub enum Perturbation {
     /// The friction coefficient μ replaced by this value (the fixtures use μ = 0.5); exercises
     /// the history/Coulomb branch.
     Friction(f64),
+    /// The Hertz normal law in place of the fixture's (on a Hooke fixture: the law is exercised).
+    HertzLaw,
 }
 
 impl fmt::Display for Perturbation {
@@ -108,6 +121,7 @@ impl fmt::Display for Perturbation {
         match self {
             Perturbation::FlipTangentialDamping => write!(f, "-gamma_t"),
             Perturbation::Friction(mu) => write!(f, "mu = {mu}"),
+            Perturbation::HertzLaw => write!(f, "normal = hertz"),
         }
     }
 }
@@ -245,6 +259,8 @@ struct Input {
     /// kn kt γn γt μ (γt already 0 if dampflag = 0).
     pair: [f64; 5],
     limit_damping: bool,
+    /// The pair style's law (`gran/hertz/history` or `gran/hooke/history`); walls must match.
+    law: Option<NormalModel>,
     /// Gravity acceleration vector (fix gravity magnitude × normalised vector).
     gravity: [f64; 3],
     walls: Vec<(String, WallSpec)>,
@@ -263,6 +279,15 @@ fn coeffs(t: &[&str]) -> anyhow::Result<[f64; 5]> {
     Ok([num(t[0])?, num(t[1])?, num(t[2])?, gt, num(t[4])?])
 }
 
+/// The dem-core law of a LAMMPS granular pair style (only the two names the caller matched).
+fn law_of(style: &str) -> NormalModel {
+    if style == "gran/hooke/history" {
+        NormalModel::Hooke
+    } else {
+        NormalModel::Hertz
+    }
+}
+
 /// Parses the few commands of `in.<case>` that matter; refuses anything it does not know.
 fn parse_input(case: &str) -> anyhow::Result<Input> {
     let name = format!("in.{case}");
@@ -274,6 +299,7 @@ fn parse_input(case: &str) -> anyhow::Result<Input> {
         skin: 0.0,
         pair: [0.0; 5],
         limit_damping: false,
+        law: None,
         gravity: [0.0; 3],
         walls: Vec::new(),
         data_file: String::new(),
@@ -293,6 +319,10 @@ fn parse_input(case: &str) -> anyhow::Result<Input> {
         "{name}: enforce2d iff 2D expected"
     );
     ensure!(!inp.data_file.is_empty(), "{name}: no read_data");
+    ensure!(
+        inp.law.is_some(),
+        "{name}: no pair_style gran/hertz|hooke/history"
+    );
     Ok(inp)
 }
 
@@ -318,7 +348,8 @@ fn parse_input_line(
             }
             inp.data_file = f;
         }
-        ["pair_style", "gran/hertz/history", rest @ ..] => {
+        ["pair_style", style @ ("gran/hertz/history" | "gran/hooke/history"), rest @ ..] => {
+            inp.law = Some(law_of(style));
             inp.pair = coeffs(rest)?;
             inp.limit_damping = match &rest[6..] {
                 [] => false,
@@ -340,7 +371,14 @@ fn parse_input_line(
             let gz = if inp.dim == 3 { v[2] / len } else { 0.0 };
             inp.gravity = [mag * (v[0] / len), mag * (v[1] / len), mag * gz];
         }
-        ["fix", name, "all", "wall/gran", "hertz/history", rest @ ..] => {
+        ["fix", name, "all", "wall/gran", style @ ("hertz/history" | "hooke/history"), rest @ ..] =>
+        {
+            // dem-core gives every wall the material's contact law.
+            ensure!(
+                Some(law_of(&format!("gran/{style}"))) == inp.law,
+                "wall {name}: `{style}` differs from the pair style's law {:?}",
+                inp.law
+            );
             let c = coeffs(rest)?;
             let spec = match &rest[6..] {
                 [axis @ ("xplane" | "yplane" | "zplane"), lo, "NULL", "contacts"] => {
@@ -689,6 +727,7 @@ fn build<const D: usize>(inp: &Input, data: &[DataAtom]) -> anyhow::Result<Simul
     config.contact.gamma_t = gamma_t;
     config.contact.mu = mu;
     config.contact.limit_damping = inp.limit_damping;
+    config.normal = inp.law.unwrap_or_default();
     config.check_every = 0;
     let walls = inp
         .walls
@@ -888,6 +927,7 @@ fn parity_case<const D: usize>(
             sim.config.contact.gamma_t = -sim.config.contact.gamma_t;
         }
         Some(Perturbation::Friction(mu)) => sim.config.contact.mu = mu,
+        Some(Perturbation::HertzLaw) => sim.config.normal = NormalModel::Hertz,
     }
     let mut errs = Errors::default();
     let mut done = 0;

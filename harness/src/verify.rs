@@ -26,6 +26,8 @@
 //! round-off. [`momentum_conservation`] checks that L changes by exactly this defect (computed
 //! independently, per pair, from the stored histories) and reports the raw drift.
 
+use dem_core::contact::hooke;
+use dem_core::contact::normal::NormalModel;
 use dem_core::contact::{interact, ContactParams, Geometry, LammpsSlots};
 use dem_core::effects::gravity::Gravity;
 use dem_core::effects::sjkr_cohesion::{pair_area, Sjkr};
@@ -106,6 +108,7 @@ pub fn run_all(quick: bool) -> Vec<CaseResult> {
     let mut out = Vec::new();
     out.extend(hertz_undamped_collision(quick));
     out.extend(hertz_damped_restitution(quick));
+    out.extend(hooke_collision(quick));
     out.extend(static_overlaps(quick));
     out.extend(sliding_to_rolling(quick));
     out.extend(stokes_fall(quick));
@@ -117,9 +120,10 @@ pub fn run_all(quick: bool) -> Vec<CaseResult> {
     out
 }
 
-/// Golden parity with LAMMPS (`crate::parity`): every fixture case must match to
-/// [`crate::parity::TOL`], and two perturbed runs (γ_t → −γ_t, μ = 0.49) must miss by more than
-/// 1e-6, which shows that the comparison can fail. Cost: ~0.05 s.
+/// Golden parity with LAMMPS (`crate::parity`): every fixture case (Hertz and Hooke) must match
+/// to [`crate::parity::TOL`], and three perturbed runs (γ_t → −γ_t, μ = 0.49, the Hertz law on
+/// the Hooke fixture) must miss by more than 1e-6, which shows that the comparison can fail.
+/// Cost: ~0.06 s.
 pub fn lammps_parity(_quick: bool) -> Vec<CaseResult> {
     use crate::parity::{self, Perturbation};
     let source = "LAMMPS 29 Sep 2021 (Debian lammps), data/fixtures/lammps".to_string();
@@ -145,14 +149,19 @@ pub fn lammps_parity(_quick: bool) -> Vec<CaseResult> {
             Err(e) => failed(&format!("LAMMPS parity {case}"), e),
         });
     }
-    for (name, p) in [
-        ("γ_t → −γ_t", Perturbation::FlipTangentialDamping),
-        ("μ = 0.49", Perturbation::Friction(0.49)),
+    for (case, name, p) in [
+        (
+            "parity3d",
+            "γ_t → −γ_t",
+            Perturbation::FlipTangentialDamping,
+        ),
+        ("parity3d", "μ = 0.49", Perturbation::Friction(0.49)),
+        ("parity3d_hooke", "the Hertz law", Perturbation::HertzLaw),
     ] {
-        let (r, seconds) = timed(|| parity::run_perturbed("parity3d", p));
+        let (r, seconds) = timed(|| parity::run_perturbed(case, p));
         out.push(match r {
             Ok(rep) => at_least(
-                format!("LAMMPS parity sensitivity: parity3d with {name} must miss by ≥ 1e-6"),
+                format!("LAMMPS parity sensitivity: {case} with {name} must miss by ≥ 1e-6"),
                 1.0e-6,
                 &source,
                 rep.worst,
@@ -667,7 +676,8 @@ pub struct Collision {
     pub t_contact: f64,
     /// Restitution: separation speed / approach speed (normal components).
     pub restitution: f64,
-    /// The analytic Hertz contact time at this speed (s).
+    /// The analytic contact time at this speed (s): Johnson's Hertz t_c, or for the Hooke law
+    /// the damped oscillator's π/√(k_n/m_eff − (γ_n/2)²) ([`collide_with`]).
     pub t_hertz: f64,
     /// Time step used (s).
     pub dt: f64,
@@ -708,6 +718,27 @@ pub fn collide(
     gamma_n: f64,
     steps_per_contact: f64,
 ) -> anyhow::Result<Collision> {
+    collide_with(
+        target,
+        v,
+        gamma_n,
+        steps_per_contact,
+        NormalModel::Hertz,
+        KN,
+    )
+}
+
+/// [`collide`] under the normal law `law` with k_n = `kn` (Pa for Hertz, N/m for Hooke; k_t =
+/// 2/7 k_n). For Hooke the reference time (and the time step's scale) is the damped
+/// oscillator's t_c = π/√(k_n/m_eff − (γ_n/2)²) (γ_n in 1/s).
+pub fn collide_with(
+    target: Target,
+    v: f64,
+    gamma_n: f64,
+    steps_per_contact: f64,
+    law: NormalModel,
+    kn: f64,
+) -> anyhow::Result<Collision> {
     let e = Vect::<3>::new(1.0, 2.0, 2.0) / 3.0;
     let mut p = Particles::<3>::default();
     let (m_eff, r_eff, walls, r_sum) = match target {
@@ -722,7 +753,11 @@ pub fn collide(
             r,
         ),
     };
-    let t_hertz = hertz_contact_time(m_eff, r_eff, KN, v);
+    let t_hertz = match law {
+        NormalModel::Hertz => hertz_contact_time(m_eff, r_eff, kn, v),
+        NormalModel::Hooke => hooke::contact_time(kn, m_eff, gamma_n)
+            .ok_or_else(|| anyhow::anyhow!("over-damped Hooke contact: no bounce"))?,
+    };
     let dt = t_hertz / steps_per_contact;
     let gap = 5.5 * v * dt;
     match target {
@@ -740,7 +775,11 @@ pub fn collide(
         }
     }
     let skin = 0.2 * r_sum;
-    let mut sim = Simulation::new(config::<3>(dt, skin, contact(gamma_n, 0.0, 0.0)), p, walls)?;
+    let mut cfg = config::<3>(dt, skin, contact(gamma_n, 0.0, 0.0));
+    cfg.contact.kn = kn;
+    cfg.contact.kt = kn * 2.0 / 7.0;
+    cfg.normal = law;
+    let mut sim = Simulation::new(cfg, p, walls)?;
     let is_pair = matches!(target, Target::Sphere { .. });
     // Overlap and the normal velocity of approach (positive when closing).
     let state = |s: &Simulation<3>| -> (f64, f64) {
@@ -918,6 +957,82 @@ pub fn hertz_damped_restitution(quick: bool) -> Vec<CaseResult> {
                 note,
             ),
         ])
+    })
+}
+
+/// k_n of the Hooke collisions (N/m): t_c ≈ 0.15 ms for the pair of case 1, δ_max/R ≈ 8 % at
+/// 1 m/s.
+const KN_HOOKE: f64 = 2.0e3;
+
+/// Time steps per contact time of the Hooke collisions: the damping term lags half a step
+/// (LAMMPS `fix nve/sphere`), an O(ζ dt/t_c) error, 1e-4 here.
+const STEPS_PER_HOOKE_CONTACT: f64 = 2000.0;
+
+/// Case 2b: the Hooke (linear spring–dashpot) law, LAMMPS `gran/hooke/history`: head-on
+/// collisions of the pair and the wall of case 1 at 0.1 and 1 m/s (only 1 m/s in quick mode),
+/// undamped and at damping ratio ζ = 0.2 (γ_n = 2ζω, 1/s), frictionless. Reference: the damped
+/// linear oscillator, t_c = π/√(k_n/m_eff − (γ_n/2)²) and e = exp(−γ_n t_c/2), independent of the
+/// speed. Tolerance 1e-5 undamped (interpolated crossings, O(dt²)), 1e-3 damped (the half-step
+/// damping lag, measured ~1e-4 at t_c/2000).
+pub fn hooke_collision(quick: bool) -> Vec<CaseResult> {
+    guarded("hooke", || {
+        let mut rows = Vec::new();
+        let speeds: &[f64] = if quick { &[1.0] } else { &[0.1, 1.0] };
+        for (name, target) in [("pair", TARGET_PAIR), ("wall", TARGET_WALL)] {
+            let m_eff = match target {
+                Target::Sphere { r1, rho1, r2, rho2 } => {
+                    let (m1, m2) = (sphere_mass(r1, rho1), sphere_mass(r2, rho2));
+                    m1 * m2 / (m1 + m2)
+                }
+                Target::Wall { r, rho } => sphere_mass(r, rho),
+            };
+            let omega = hooke::angular_frequency(KN_HOOKE, m_eff);
+            for zeta in [0.0, 0.2] {
+                let gamma_n = 2.0 * zeta * omega;
+                let e_ref = hooke::restitution(KN_HOOKE, m_eff, gamma_n);
+                let tol = if zeta == 0.0 { 1e-5 } else { 1e-3 };
+                for &v in speeds {
+                    let t0 = Instant::now();
+                    let c = collide_with(
+                        target,
+                        v,
+                        gamma_n,
+                        STEPS_PER_HOOKE_CONTACT,
+                        NormalModel::Hooke,
+                        KN_HOOKE,
+                    )?;
+                    let secs = t0.elapsed().as_secs_f64();
+                    let note = format!(
+                        "k_n = {KN_HOOKE:e} N/m, γ_n = {gamma_n:.4e} 1/s (ζ = {zeta}), \
+                         dt = t_c/{STEPS_PER_HOOKE_CONTACT} = {:.3e} s, {} steps",
+                        c.dt, c.steps
+                    );
+                    let src = "damped linear oscillator: t_c = π/√(k_n/m_eff − (γ_n/2)²), \
+                               e = exp(−γ_n t_c/2) (LAMMPS gran/hooke/history)";
+                    rows.push(row(
+                        format!("2b hooke {name} ζ={zeta} v={v} m/s: contact time"),
+                        c.t_hertz,
+                        src,
+                        c.t_contact,
+                        rel(c.t_contact, c.t_hertz, c.t_hertz),
+                        tol,
+                        secs,
+                        note.clone(),
+                    ));
+                    rows.push(row(
+                        format!("2b hooke {name} ζ={zeta} v={v} m/s: restitution"),
+                        e_ref,
+                        src,
+                        c.restitution,
+                        rel(c.restitution, e_ref, 1.0),
+                        tol,
+                        secs,
+                        note,
+                    ));
+                }
+            }
+        }
+        Ok(rows)
     })
 }
 

@@ -7,8 +7,8 @@
 //! pair and wall shear histories and the contact sets; it must match to [`parity::TOL`] = 1e-10
 //! (norm-wise relative, with the floor [`parity::FLOOR_FRAC`] explained there).
 //!
-//! Two more tests perturb the physics (γ_t → −γ_t; μ = 0.49 instead of 0.5) and require a
-//! mismatch above 1e-6, to show that the comparison can fail.
+//! Three more tests perturb the physics (γ_t → −γ_t; μ = 0.49 instead of 0.5; the Hertz law on
+//! the Hooke fixture) and require a mismatch above 1e-6, to show that the comparison can fail.
 //!
 //! Cost: each case is ~200 particles × 100 steps plus parsing ~0.5 MB of text, ~10 ms
 //! single-threaded optimised (the workspace's test profile is opt-level 3); the whole file runs
@@ -63,12 +63,44 @@ fn parity2d_matches_lammps() {
     assert_parity("parity2d");
 }
 
+/// Reference: `parity3d_hooke` fixture (data.parity3d, `pair_style gran/hooke/history` and
+/// `fix wall/gran hooke/history`, k_n = 2e4 N/m, k_t = 5.72e3 N/m, γ_n = 5e3 1/s, γ_t = 2.5e3
+/// 1/s, μ = 0.5): dem-core's Hooke normal law. LAMMPS 29 Sep 2021 - Update 2. Cost: ~10 ms.
+#[test]
+fn parity3d_hooke_matches_lammps() {
+    assert_parity("parity3d_hooke");
+}
+
+/// Reference: `parity2d_hooke` fixture (data.parity2d, `gran/hooke/history` with the Hooke
+/// reading of the paper's Table 1, k_n = 1e6 N/m, k_t = 2.9e5 N/m, γ_n = 1e3 1/s, enforce2d),
+/// LAMMPS 29 Sep 2021 - Update 2. Cost: ~10 ms.
+#[test]
+fn parity2d_hooke_matches_lammps() {
+    assert_parity("parity2d_hooke");
+}
+
+/// The Hooke fixture is not passed by the Hertz law: the same system with `normal = Hertz`
+/// must differ from it by more than 1e-6 (the law is really exercised). Cost: ~10 ms.
+#[test]
+fn parity_detects_the_wrong_normal_law() {
+    let rep = parity::run_perturbed("parity3d_hooke", Perturbation::HertzLaw)
+        .unwrap_or_else(|e| panic!("{e:#}"));
+    assert_detected(&rep);
+}
+
 /// Every listed case has a test above.
 #[test]
 fn cases_are_the_tested_ones() {
     assert_eq!(
         parity::CASES,
-        ["parity3d", "parity3d_cyl", "parity3d_limit", "parity2d"]
+        [
+            "parity3d",
+            "parity3d_cyl",
+            "parity3d_limit",
+            "parity2d",
+            "parity3d_hooke",
+            "parity2d_hooke"
+        ]
     );
 }
 

@@ -45,6 +45,14 @@ fn hertz_damped_restitution() {
     assert_all(&verify::hertz_damped_restitution(false));
 }
 
+/// Case 2b. Reference: the damped linear oscillator (LAMMPS `gran/hooke/history`, dem-core's
+/// Hooke law): t_c = π/√(k_n/m_eff − (γ_n/2)²), e = exp(−γ_n t_c/2), pair and wall, ζ = 0 and
+/// 0.2, at 0.1 and 1 m/s, dt = t_c/2000. Cost: 8 collisions of ~2,100 steps, ~0.05 s.
+#[test]
+fn hooke_collision() {
+    assert_all(&verify::hooke_collision(false));
+}
+
 /// Case 3. Reference: Hertz force balance k_n √R_eff δ^{3/2} = (load), LAMMPS Hertz form (paper
 /// eq. 2; Johnson 1985 §4.2): sphere on a plane (2D, 3D) and a frictionless column of 10 spheres,
 /// within 1e-6. Damping: critical γ_n (+ Stokes drag for the column; neither acts at rest).
