@@ -8,6 +8,7 @@
 //! | geoflow | LAMMPS 2021 |
 //! |---|---|
 //! | k_n, k_t (Pa, LAMMPS Hertz form), γ_n, γ_t (1/(m·s)), μ | `gran/hertz/history Kn Kt gamma_n gamma_t xmu 1` |
+//! | the Hooke law (`normal = "hooke"`): k_n, k_t (N/m), γ_n, γ_t (1/s) | `gran/hooke/history …` and `fix wall/gran hooke/history …` (fixtures `parity*_hooke`) |
 //! | `limit_damping` (pair) | `limit_damping` keyword of the pair style |
 //! | floor/plane wall with normal ±x, ±y, ±z | `fix wall/gran hertz/history … xplane/yplane/zplane lo hi` |
 //! | vertical cylinder on the z axis, [`Curvature::Lammps`] | `… zcylinder R` (infinite in z) |
@@ -31,6 +32,7 @@
 
 use super::{data_file, DemCase, Translation};
 use anyhow::bail;
+use dem_core::contact::normal::NormalModel;
 use dem_core::contact::restitution_damping::DampingModel;
 use dem_core::walls::{Curvature, WallShape};
 use std::fmt::Write as _;
@@ -42,23 +44,30 @@ pub const DRAG_TYPES: usize = 32;
 ///
 /// # Errors
 ///
-/// Physics `gran/hertz/history` does not have (rolling resistance, restitution damping, a
-/// moving fluid for the drag) and walls it cannot express; each message names what and why.
+/// Physics `gran/hertz/history` (or, for a Hooke scene, `gran/hooke/history`) does not have
+/// (rolling resistance, restitution damping, a moving fluid for the drag) and walls it cannot
+/// express; each message names what and why.
 pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Translation> {
     let sim = case.sim;
     let c = &sim.config;
     let p = &c.contact;
     let mut notes = Vec::new();
+    // The pair style and wall style of the scene's normal law; the same command set otherwise.
+    let (pair_style, wall_style) = match c.normal {
+        NormalModel::Hertz => ("gran/hertz/history", "hertz/history"),
+        NormalModel::Hooke => ("gran/hooke/history", "hooke/history"),
+    };
     if let Some(r) = &c.rolling {
         bail!(
-            "LAMMPS gran/hertz/history has no rolling resistance (the scene selects {r:?}); \
+            "LAMMPS {pair_style} has no rolling resistance (the scene selects {r:?}); \
              LAMMPS 2021 `pair granular` offers `rolling sds`, a different model: not translated"
         );
     }
     if let DampingModel::Restitution { e } = c.damping {
         bail!(
             "the scene gives damping as a restitution coefficient (e = {e}); LAMMPS \
-             gran/hertz/history takes γ_n, γ_t (1/(m·s)): not translated"
+             {pair_style} takes γ_n, γ_t ({}): not translated",
+            c.normal.gamma_unit()
         );
     }
     if let Some(coh) = &c.cohesion {
@@ -156,7 +165,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
     };
     let _ = writeln!(
         s,
-        "pair_style      gran/hertz/history {:?} {:?} {gn:?} {gt:?} {:?} 1{limit}",
+        "pair_style      {pair_style} {:?} {:?} {gn:?} {gt:?} {:?} 1{limit}",
         p.kn, p.kt, p.mu
     );
     let _ = writeln!(s, "pair_coeff      * *");
@@ -243,7 +252,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
         };
         let _ = writeln!(
             s,
-            "fix             {fid} all wall/gran hertz/history {:?} {:?} {gn:?} {gt:?} {mu:?} 1 {geom}",
+            "fix             {fid} all wall/gran {wall_style} {:?} {:?} {gn:?} {gt:?} {mu:?} 1 {geom}",
             p.kn, p.kt
         );
         if let Some(step) = remove {
@@ -359,6 +368,29 @@ mod tests {
         );
         assert_eq!(t.data.matches(" 2650").count(), 4, "{}", t.data);
         assert!(t.data.starts_with("LAMMPS data file"));
+    }
+
+    /// A Hooke scene is written as `gran/hooke/history` (pair and walls), the same numbers in
+    /// N/m and 1/s — the command set of the `parity*_hooke` fixtures.
+    #[test]
+    fn translates_the_hooke_law() {
+        let mut sim = small();
+        sim.config.normal = NormalModel::Hooke;
+        let case = DemCase {
+            name: "t".into(),
+            sim: &sim,
+            lo: [-0.1, -0.1, 0.0],
+            hi: [0.1, 0.1, 0.1],
+            duration: 0.002,
+            dump_every: 10,
+        };
+        let i = translate(&case).expect("translates").input;
+        assert!(
+            i.contains("pair_style      gran/hooke/history 10000000.0 2860000.0 0.1 0.05 0.5 1"),
+            "{i}"
+        );
+        assert!(i.contains("wall/gran hooke/history"), "{i}");
+        assert!(!i.contains("hertz"), "{i}");
     }
 
     /// Physics gran/hertz/history does not have is refused, not silently dropped.

@@ -54,6 +54,7 @@
 use super::lammps::DRAG_TYPES;
 use super::{data_file_with, drag_types, DemCase, DensityBasis, Translation};
 use anyhow::bail;
+use dem_core::contact::normal::NormalModel;
 use dem_core::contact::restitution_damping::DampingModel;
 use dem_core::contact::rolling::RollingModel;
 use dem_core::walls::WallShape;
@@ -123,7 +124,8 @@ fn table(s: &mut String, id: &str, name: &str, ntypes: usize, pair: bool, v: f64
 ///
 /// # Errors
 ///
-/// LAMMPS-form damping, drag towards a moving fluid, per-wall friction, rolling models other
+/// The Hooke normal law (LIGGGHTS `model hooke` takes Y, ν, e and a characteristic velocity,
+/// not k_n), LAMMPS-form damping, drag towards a moving fluid, per-wall friction, rolling models other
 /// than EPSD2 and walls LIGGGHTS cannot express; each message says what and why.
 pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Result<Translation> {
     let sim = case.sim;
@@ -132,6 +134,15 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Resu
     let mut notes = Vec::new();
     if D != 2 && D != 3 {
         bail!("dimension {D}: the LIGGGHTS translation is 2D or 3D");
+    }
+    if c.normal == NormalModel::Hooke {
+        bail!(
+            "the scene selects the Hooke normal law (k_n = {:e} N/m); LIGGGHTS `model hooke` \
+             derives its spring constant from Young's modulus, Poisson's ratio and a \
+             characteristic velocity (`characteristicVelocity`), not from k_n, so it does not map \
+             exactly: not translated (use the LAMMPS peer, which has gran/hooke/history)",
+            p.kn
+        );
     }
     let DampingModel::Restitution { e } = c.damping else {
         bail!(
@@ -517,5 +528,25 @@ mod tests {
         let case = DemCase { sim: &sim, ..case };
         let e = translate(&case, 0.3).expect_err("moving fluid").to_string();
         assert!(e.contains("moving fluid"), "{e}");
+    }
+
+    /// The Hooke law is refused (LIGGGHTS `model hooke` has no k_n to set), even with the
+    /// restitution damping LIGGGHTS would otherwise take.
+    #[test]
+    fn refuses_the_hooke_law() {
+        let mut sim = disc_block();
+        sim.config.normal = NormalModel::Hooke;
+        let case = DemCase {
+            name: "b".into(),
+            sim: &sim,
+            lo: [0.0, 0.0, -0.3],
+            hi: [5.0, 5.0, 0.3],
+            duration: 0.01,
+            dump_every: 10,
+        };
+        let e = translate(&case, 0.3)
+            .expect_err("hooke refused")
+            .to_string();
+        assert!(e.contains("Hooke") && e.contains("model hooke"), "{e}");
     }
 }
