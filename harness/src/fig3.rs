@@ -20,6 +20,13 @@
 //! Both methods are sampled every [`SAMPLE_EVERY`] (and at the snapshot times): the height
 //! profile, the stray count and the kinetic energy, so that fronts and scores can be followed
 //! in time.
+//!
+//! The paper's "k_n = 1 MPa" is read in LAMMPS Hertz units by default. `--normal-law hooke`
+//! ([`Fig3Options::normal_law`], [`dem_scenes_law`]) runs the other reading: the linear spring
+//! F_n = k_n δ with k_n = 1·10⁶ N/m and k_t, γ_n, γ_t the scene's numbers in N/m and 1/s (same
+//! ratios), the settling damping set for the same damping ratio ζ = [`HOOKE_SETTLE_ZETA`]; its
+//! packing is settled and cached on its own (the scene text names the law), and its outputs are
+//! `fig3_hooke.{md,png,svg}` and `out/fig3-<size>-hooke/`, beside the Hertz run's.
 
 use crate::cip_run::{cip_profile, write_cip_frame, CipScene};
 use crate::metrics::{body, particle_profile, scores, Profile, Scores};
@@ -31,6 +38,9 @@ use crate::units::Pressure;
 use crate::vtk;
 use anyhow::{bail, Context};
 use cip_reference::Cip;
+use dem_core::contact::hooke;
+use dem_core::contact::normal::NormalModel;
+use dem_core::particles::sphere_mass;
 use dem_core::Simulation;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -40,6 +50,10 @@ use std::time::Instant;
 
 /// Both methods are sampled at every multiple of this time (s), besides the snapshot times.
 pub const SAMPLE_EVERY: f64 = 0.05;
+
+/// Damping ratio of the settling-only contact damping under the Hooke law: γ_n = 2ζω for the
+/// pair of mean grains, ω = √(k_n/m_eff) (the Hertz sizes' `settle_gamma_n` give ζ ≈ 0.15).
+pub const HOOKE_SETTLE_ZETA: f64 = 0.15;
 
 /// One size of the benchmark.
 #[derive(Clone, Debug, Deserialize, Serialize)]
@@ -130,6 +144,9 @@ pub struct Fig3Options {
     pub no_gravity: bool,
     /// Run the LAMMPS comparison when it is not in the cache (`--peers`).
     pub peers: bool,
+    /// The reading of "k_n = 1 MPa": Hertz (LAMMPS Hertz units, the default) or Hooke
+    /// (1·10⁶ N/m, `--normal-law hooke`; outputs `fig3_hooke.*`, no peers).
+    pub normal_law: NormalModel,
 }
 
 /// The scores of one snapshot time.
@@ -152,6 +169,9 @@ pub struct Snapshot {
 pub struct Fig3Result {
     /// Size name.
     pub size: String,
+    /// The DEM normal law (the reading of "k_n = 1 MPa").
+    #[serde(default)]
+    pub normal_law: NormalModel,
     /// DEM parameters of the run.
     pub dem_params: DemParams,
     /// CIP parameters of the run.
@@ -302,6 +322,19 @@ fn pressure_at(table: &toml::Table, path: &[&str]) -> anyhow::Result<f64> {
     Ok(p.0)
 }
 
+/// `material.density` of a scene table (kg/m³).
+fn density_at(table: &toml::Table) -> anyhow::Result<f64> {
+    let v = table
+        .get("material")
+        .and_then(|m| m.get("density"))
+        .context("no `material.density`")?;
+    let d: crate::units::Density = v
+        .clone()
+        .try_into()
+        .context("`material.density` is not a density")?;
+    Ok(d.0)
+}
+
 /// The repository root (where `data/` is).
 pub fn root() -> PathBuf {
     let here = PathBuf::from("data/benchmarks/fig3.toml");
@@ -393,12 +426,41 @@ fn put_contact(t: &mut toml::Table, friction: f64, drag: f64, cohesion: f64) -> 
     Ok(())
 }
 
-/// The DEM scene texts of one size and parameter set.
+/// The DEM scene texts of one size and parameter set (the Hertz reading of k_n).
 pub fn dem_scenes(
     b: &Benchmark,
     size: &str,
     until: f64,
     p: &DemParams,
+) -> anyhow::Result<DemScenes> {
+    dem_scenes_law(b, size, until, p, NormalModel::Hertz)
+}
+
+/// A plain number of the scene's `[material]` table (γ_n, γ_t are written without unit).
+fn number_at(table: &toml::Table, path: &[&str]) -> anyhow::Result<f64> {
+    let mut v = table
+        .get(path[0])
+        .with_context(|| format!("no `{}`", path.join(".")))?;
+    for key in &path[1..] {
+        v = v
+            .get(key)
+            .with_context(|| format!("no `{}`", path.join(".")))?;
+    }
+    v.as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .with_context(|| format!("`{}` is not a plain number", path.join(".")))
+}
+
+/// The DEM scene texts of one size and parameter set under the normal law `law`. Hooke: the
+/// scene's k_n, k_t (Pa) become the same numbers in N/m and its γ_n, γ_t the same numbers in
+/// 1/s (`material.normal = "hooke"`); the settling damping is γ_n = 2 ζ ω with ζ =
+/// [`HOOKE_SETTLE_ZETA`], ω = √(k_n/m_eff) of two mean grains, γ_t = γ_n/2; dt is the size's.
+pub fn dem_scenes_law(
+    b: &Benchmark,
+    size: &str,
+    until: f64,
+    p: &DemParams,
+    law: NormalModel,
 ) -> anyhow::Result<DemScenes> {
     let s = size_spec(b, size)?;
     let text = std::fs::read_to_string(root().join(&b.dem_scene))?;
@@ -412,6 +474,10 @@ pub fn dem_scenes(
     } else {
         format!("fig3-dem-{size}-kn{f}")
     };
+    let name = match law {
+        NormalModel::Hertz => name,
+        NormalModel::Hooke => format!("{name}-hooke"),
+    };
     set(&mut dem, &["name"], name.into())?;
     let parts = dem
         .get_mut("particles")
@@ -423,7 +489,39 @@ pub fn dem_scenes(
         .context("fig3-dem.toml: the first [[particles]] table is missing")?
         .insert("diameter".into(), s.dem_diameter.into());
     set(&mut dem, &["run", "duration"], until.into())?;
-    if f == 1.0 {
+    if law == NormalModel::Hooke {
+        let kn = pressure_at(&dem, &["material", "kn"])? * f;
+        let kt = pressure_at(&dem, &["material", "kt"])? * f;
+        let gn = number_at(&dem, &["material", "gamma_n"])?;
+        let gt = number_at(&dem, &["material", "gamma_t"])?;
+        set(&mut dem, &["material", "normal"], "hooke".into())?;
+        set(&mut dem, &["material", "kn"], format!("{kn:e} N/m").into())?;
+        set(&mut dem, &["material", "kt"], format!("{kt:e} N/m").into())?;
+        set(
+            &mut dem,
+            &["material", "gamma_n"],
+            format!("{gn:e} 1/s").into(),
+        )?;
+        set(
+            &mut dem,
+            &["material", "gamma_t"],
+            format!("{gt:e} 1/s").into(),
+        )?;
+        let density = density_at(&dem)?;
+        let m_eff = 0.5 * sphere_mass(0.5 * s.dem_diameter, density);
+        let g = 2.0 * HOOKE_SETTLE_ZETA * hooke::angular_frequency(kn, m_eff);
+        set(&mut dem, &["run", "dt"], (s.dem_dt / f.sqrt()).into())?;
+        set(
+            &mut dem,
+            &["settle", "gamma_n"],
+            format!("{g:e} 1/s").into(),
+        )?;
+        set(
+            &mut dem,
+            &["settle", "gamma_t"],
+            format!("{:e} 1/s", 0.5 * g).into(),
+        )?;
+    } else if f == 1.0 {
         set(&mut dem, &["run", "dt"], s.dem_dt.into())?;
         set(&mut dem, &["settle", "gamma_n"], s.settle_gamma_n.into())?;
         set(
@@ -562,7 +660,37 @@ pub fn run_dem_with(
     frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
     adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
 ) -> anyhow::Result<DemRun> {
-    let sc = dem_scenes(b, size, until, p)?;
+    run_dem_law(
+        b,
+        size,
+        until,
+        p,
+        NormalModel::Hertz,
+        no_gravity,
+        fresh_histories,
+        progress,
+        frames_at,
+        frame,
+        adjust,
+    )
+}
+
+/// [`run_dem_with`] under the normal law `law` ([`dem_scenes_law`]).
+#[allow(clippy::too_many_arguments)]
+pub fn run_dem_law(
+    b: &Benchmark,
+    size: &str,
+    until: f64,
+    p: &DemParams,
+    law: NormalModel,
+    no_gravity: bool,
+    fresh_histories: bool,
+    progress: bool,
+    frames_at: &[f64],
+    frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
+    adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
+) -> anyhow::Result<DemRun> {
+    let sc = dem_scenes_law(b, size, until, p, law)?;
     let path = root().join(&b.dem_scene);
     let prep_scene = Scene::parse(&sc.prep, &path)?;
     let (settled, prep_built, settle) = prepare::<2>(&prep_scene, &sc.prep, &path, progress)?;
@@ -717,18 +845,28 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     let b = load_benchmark()?;
     let (dp, cp) = default_params(&b)?;
     let times = snapshot_times(&b, opts.until);
-    let vtk_dir = opts.out_dir.join(format!("fig3-{}", opts.size));
+    let law = opts.normal_law;
+    let stem = report_stem(law);
+    let vtk_dir = opts.out_dir.join(vtk_dir_name(&opts.size, law));
+    if law == NormalModel::Hooke && opts.peers {
+        bail!(
+            "--peers with --normal-law hooke: the peer comparisons of fig3 are set up for the Hertz \
+             reading (LAMMPS gran/hertz/history, LIGGGHTS model hertz); run the Hooke reading \
+             without --peers"
+        );
+    }
     std::fs::create_dir_all(vtk_dir.join("frames"))?;
 
     // DEM.
     let mut pvd = vtk::Pvd::default();
     let mut dem_parts: Vec<Vec<[f64; 3]>> = Vec::new();
     let mut k = 0usize;
-    let dem = run_dem(
+    let dem = run_dem_law(
         &b,
         &opts.size,
         opts.until,
         &dp,
+        law,
         opts.no_gravity,
         false,
         opts.progress,
@@ -748,6 +886,7 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
             k += 1;
             Ok(())
         },
+        &|_| {},
     )?;
     pvd.write(&vtk_dir.join("dem.pvd"))?;
 
@@ -779,6 +918,11 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     // from the cache; their profiles are drawn in the panels and scored in the report.
     let (pair, missing, foam, foam_missing, lig, lig_missing) = if opts.no_gravity {
         (None, None, None, None, None, None)
+    } else if law == NormalModel::Hooke {
+        let m = "Not run for the Hooke reading: the peer runs of fig3 are the Hertz reading's \
+                 (`harness fig3 --peers`, reports/fig3.md)."
+            .to_string();
+        (None, Some(m.clone()), None, Some(m.clone()), None, Some(m))
     } else {
         let (pair, missing) = match crate::fig3_peers::run(
             &b,
@@ -893,6 +1037,7 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     }
     let result = Fig3Result {
         size: opts.size.clone(),
+        normal_law: law,
         dem_params: dp,
         cip_params: cp,
         particles: dem.particles,
@@ -926,11 +1071,11 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
             &times,
             b.h_f,
         )?);
-        profile_panels(&opts.report_dir.join("fig3"), &panels, 900)?;
-        let sc = dem_scenes(&b, &opts.size, opts.until, &dp)?;
+        profile_panels(&opts.report_dir.join(stem), &panels, 900)?;
+        let sc = dem_scenes_law(&b, &opts.size, opts.until, &dp, law)?;
         let cip_text = cip_scene(&b, &opts.size, opts.until, &cp, false)?;
         write_report(
-            &opts.report_dir.join("fig3.md"),
+            &opts.report_dir.join(format!("{stem}.md")),
             &result,
             &b,
             &sc,
@@ -940,6 +1085,22 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
         )?;
     }
     Ok(result)
+}
+
+/// The file stem of the report and figure: `fig3` (Hertz) or `fig3_hooke` (Hooke).
+pub fn report_stem(law: NormalModel) -> &'static str {
+    match law {
+        NormalModel::Hertz => "fig3",
+        NormalModel::Hooke => "fig3_hooke",
+    }
+}
+
+/// The VTK folder under `out/`: `fig3-<size>` (Hertz) or `fig3-<size>-hooke`.
+pub fn vtk_dir_name(size: &str, law: NormalModel) -> String {
+    match law {
+        NormalModel::Hertz => format!("fig3-{size}"),
+        NormalModel::Hooke => format!("fig3-{size}-hooke"),
+    }
 }
 
 fn write_report(
@@ -954,20 +1115,28 @@ fn write_report(
     let s = &b.sizes[&r.size];
     let (dp, cp) = (&r.dem_params, &r.cip_params);
     let mut m = String::new();
+    let law_flag = match r.normal_law {
+        NormalModel::Hertz => "",
+        NormalModel::Hooke => " --normal-law hooke",
+    };
     writeln!(
         m,
-        "# Figure 3: DEM vs CIP, 12 m × 10 m collapse (size `{}`)\n",
-        r.size
+        "# Figure 3: DEM vs CIP, 12 m × 10 m collapse (size `{}`; normal law: {})\n",
+        r.size,
+        match r.normal_law {
+            NormalModel::Hertz => "Hertz, k_n in Pa",
+            NormalModel::Hooke => "Hooke, k_n in N/m",
+        }
     )?;
     writeln!(
         m,
-        "Generated by `harness fig3 --size {}` ({}) on {} with {} threads. Do not edit by hand.\n",
+        "Generated by `harness fig3 --size {}{law_flag}` ({}) on {} with {} threads. Do not edit by hand.\n",
         r.size,
         version(),
         machine(),
         rayon::current_num_threads()
     )?;
-    writeln!(m, "![Figure 3](fig3.png)\n\nRed: DEM particles (all, to scale). Black: the CIP free surface as ∫φ dy per grid column.\n")?;
+    writeln!(m, "![Figure 3]({}.png)\n\nRed: DEM particles (all, to scale). Black: the CIP free surface as ∫φ dy per grid column.\n", report_stem(r.normal_law))?;
     writeln!(
         m,
         "## Scores (DEM against CIP, SPEC §4, columns of {} m, h_f = {} m)\n",
@@ -1023,11 +1192,33 @@ fn write_report(
             the run's values, so that every parameter set starts from the same packing; the run's μ, drag and cohesion \
             replace them when the gate goes at t = 0.", st.friction, st.cohesion)?;
     }
-    writeln!(m, "\n\"k_n = 1 MPa\" is read in LAMMPS Hertz units (pressure, `pair gran/hertz/history`, as SPEC §2). \
-        The other reading, a Hooke (linear) spring F = k_n δ with k_n = 1 MPa taken as 1·10⁶ N/m (LAMMPS \
-        `gran/hooke/history` in SI units), would make the block much stiffer (bottom overlap ~0.7 % of R at d = 0.05 m, like \
-        Hertz with k_n ×~700, instead of up to {:.0} % here); dem-core has no Hooke normal law, so that option is \
-        **not available** yet (`fig3.toml` states the numbers).", 100.0 * r.overlap.0)?;
+    let raw = |key: &str| -> String {
+        dem.run
+            .parse::<toml::Table>()
+            .ok()
+            .and_then(|t| t.get("material").and_then(|m| m.get(key)).cloned())
+            .map_or("?".into(), |v| match v {
+                toml::Value::String(s) => s,
+                v => v.to_string(),
+            })
+    };
+    match r.normal_law {
+        NormalModel::Hertz => writeln!(m, "\n**Normal contact law: Hertz** (LAMMPS `pair gran/hertz/history`), \
+            F_n = k_n √(R_eff δ) δ with k_n = {} and k_t = {} read as pressures (Pa), γ_n = {}, γ_t = {} in 1/(m·s) \
+            (SPEC §2). The other reading of \"k_n = 1 MPa\", a Hooke (linear) spring F = k_n δ with k_n = 1·10⁶ N/m \
+            (LAMMPS `gran/hooke/history` in SI units), would make the block much stiffer (bottom overlap ~0.7 % of R \
+            at d = 0.05 m, like Hertz with k_n ×~700, instead of up to {:.0} % here); it is run by \
+            `harness fig3 --normal-law hooke` (report: [fig3_hooke.md](fig3_hooke.md); `fig3.toml` states the numbers).",
+            raw("kn"), raw("kt"), raw("gamma_n"), raw("gamma_t"), 100.0 * r.overlap.0)?,
+        NormalModel::Hooke => writeln!(m, "\n**Normal contact law: Hooke** (linear spring, LAMMPS \
+            `pair gran/hooke/history`): the paper's \"k_n = 1 MPa\" read as a force per length, F_n = k_n δ − m_eff γ_n v_n \
+            with k_n = {}, k_t = {} and γ_n = {}, γ_t = {} — the paper's numbers in SI units, the same \
+            ratios as the Hertz run ([fig3.md](fig3.md)), which reads them in LAMMPS Hertz units (Pa, 1/(m·s)). The \
+            settling damping is set for the damping ratio ζ = {HOOKE_SETTLE_ZETA} of two mean grains; μ, drag and \
+            cohesion are the Hertz calibration's, not recalibrated for this law. The settled block's overlap is up to \
+            {:.1} % of R (Hertz at 1 MPa: tens of %).",
+            raw("kn"), raw("kt"), raw("gamma_n"), raw("gamma_t"), 100.0 * r.overlap.0)?,
+    }
     writeln!(m, "\n## Runs\n")?;
     writeln!(m, "| | DEM | CIP |\n|---|---|---|")?;
     writeln!(m, "| resolution | d = {} m (15 % spread), {} particles, dt = {:.1e} s | {} × {} cells of {} m |",

@@ -999,8 +999,10 @@ fn write_report(path: &Path, rep: &Report<'_>) -> anyhow::Result<()> {
     writeln!(m, "- The packing is settled with `[settling]` of `fig3.toml` (μ, cohesion, no drag); the run's μ, η and c \
         replace them at t = 0 (k_n variants settle anew).")?;
     writeln!(m, "- \"k_n = 1 MPa\" is read as Hertz (LAMMPS `gran/hertz/history`, pressure units). The Hooke reading \
-        (F = k_n δ, k_n = 1·10⁶ N/m) is not available in dem-core; in bottom overlap (~0.7 % of R at d = 0.05 m) it \
-        is close to Hertz with k_n ×~700, so the ×100 run is the nearest to it here (see `fig3.toml`).")?;
+        (F = k_n δ, k_n = 1·10⁶ N/m, LAMMPS `gran/hooke/history`) is run by `harness fig3 --normal-law hooke` \
+        ([fig3_hooke.md](fig3_hooke.md), with this sweep's calibrated μ and η, not recalibrated); in bottom overlap \
+        (~0.7 % of R at d = 0.05 m) it is close to Hertz with k_n ×~700, so the ×100 run is the nearest to it here \
+        (see `fig3.toml`).")?;
     writeln!(m, "- DEM run (best point): {} particles, d = {:.3} m, dt = {:.1e} s, {:.0} s wall; CIP: {} × {} cells of {} m, \
         {:.0} s wall.", bd.particles, bd.d_mean, bd.dt, bd.wall.0, bc.grid[0], bc.grid[1], bc.dx, bc.wall.0)?;
     crate::run::write_text(path, &m)

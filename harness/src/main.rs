@@ -128,6 +128,11 @@ enum Command {
         /// LAMMPS 2021 lacks) and score it beside geoflow and the CIP.
         #[arg(long)]
         peers: bool,
+        /// The reading of the paper's "k_n = 1 MPa": `hertz` (LAMMPS Hertz units, k_n in Pa)
+        /// or `hooke` (linear spring, k_n = 1e6 N/m; writes reports/fig3_hooke.{md,png,svg}
+        /// and out/fig3-<size>-hooke/, beside the Hertz run's).
+        #[arg(long, default_value = "hertz", value_parser = ["hertz", "hooke"])]
+        normal_law: String,
     },
     /// The verification suite: analytic DEM cases, LAMMPS golden parity and the CIP cases; writes a report and
     /// exits non-zero on any failure.
@@ -320,7 +325,18 @@ fn main() -> Result<()> {
             sweep,
             fresh,
             peers,
+            normal_law,
         } => {
+            let law = match normal_law.as_str() {
+                "hooke" => dem_core::contact::normal::NormalModel::Hooke,
+                _ => dem_core::contact::normal::NormalModel::Hertz,
+            };
+            if sweep && law != dem_core::contact::normal::NormalModel::Hertz {
+                anyhow::bail!(
+                    "--sweep calibrates the Hertz reading; --normal-law hooke runs one Figure 3 \
+                     (leave out --sweep)"
+                );
+            }
             let threads = threads
                 .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
             let pool = rayon::ThreadPoolBuilder::new()
@@ -364,6 +380,7 @@ fn main() -> Result<()> {
                     progress: !quiet,
                     no_gravity: false,
                     peers,
+                    normal_law: law,
                 })
             })?;
             println!(
@@ -379,10 +396,11 @@ fn main() -> Result<()> {
                     s.scores.iou_changed
                 );
             }
+            let stem = harness::fig3::report_stem(law);
             println!(
-                "wrote {}/fig3.md, fig3.png, fig3.svg; VTK in out/fig3-{}/",
+                "wrote {}/{stem}.md, {stem}.png, {stem}.svg; VTK in out/{}/",
                 report_dir.display(),
-                r.size
+                harness::fig3::vtk_dir_name(&r.size, law)
             );
         }
         Command::Column {

@@ -24,6 +24,7 @@ fn ci_size_scores_are_finite_and_bounded_and_gravity_off_fails_them() {
         progress: false,
         no_gravity: false,
         peers: false,
+        normal_law: Default::default(),
     };
     let r = run(&opts).unwrap();
     assert_eq!(r.snapshots.len(), 3);
