@@ -924,57 +924,38 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
             .to_string();
         (None, Some(m.clone()), None, Some(m.clone()), None, Some(m))
     } else {
-        let (pair, missing) = match crate::fig3_peers::run(
-            &b,
-            &opts.size,
-            opts.until,
-            &dp,
-            &opts.out_dir.join("peers"),
-            opts.progress,
-            opts.peers,
-            false,
-        ) {
-            Ok(p) => (p, None),
-            Err(e) => {
-                eprintln!("peers: {e:#}");
-                (
-                    None,
-                    Some(format!("The LAMMPS comparison did not run: {e:#}")),
-                )
-            }
-        };
-        let (foam, foam_missing) = match crate::fig3_peers::run_openfoam(
-            &b,
-            &opts.size,
-            opts.until,
-            &cp,
-            &opts.out_dir.join("peers"),
-            opts.peers,
-            false,
-        ) {
-            Ok(f) => (f, None),
-            Err(e) => {
-                eprintln!("peers: {e:#}");
-                (None, Some(format!("The OpenFOAM run did not run: {e:#}")))
-            }
-        };
-        let (lig, lig_missing) = match crate::fig3_peers::run_liggghts(
-            &b,
-            &opts.size,
-            opts.until,
-            &dp,
-            &opts.out_dir.join("peers"),
-            opts.progress,
-            opts.peers,
-            false,
-        ) {
-            Ok(p) => (p, None),
-            Err(e) => {
-                eprintln!("peers: {e:#}");
-                let m = format!("The LIGGGHTS comparison did not run: {e:#}");
-                (None, Some(m))
-            }
-        };
+        let peers_dir = opts.out_dir.join("peers");
+        let (size, until) = (&opts.size, opts.until);
+        let (pair, missing) = peer_outcome(
+            "The LAMMPS comparison",
+            crate::fig3_peers::run(
+                &b,
+                size,
+                until,
+                &dp,
+                &peers_dir,
+                opts.progress,
+                opts.peers,
+                false,
+            ),
+        );
+        let (foam, foam_missing) = peer_outcome(
+            "The OpenFOAM run",
+            crate::fig3_peers::run_openfoam(&b, size, until, &cp, &peers_dir, opts.peers, false),
+        );
+        let (lig, lig_missing) = peer_outcome(
+            "The LIGGGHTS comparison",
+            crate::fig3_peers::run_liggghts(
+                &b,
+                size,
+                until,
+                &dp,
+                &peers_dir,
+                opts.progress,
+                opts.peers,
+                false,
+            ),
+        );
         (pair, missing, foam, foam_missing, lig, lig_missing)
     };
     // Scores and figure.
@@ -1289,4 +1270,16 @@ fn write_report(
         bail!("a score is not finite: see {}", path.display());
     }
     Ok(())
+}
+
+/// A peer run's outcome for the report: its result, or nothing and why (`what` did not run),
+/// the error also printed.
+fn peer_outcome<T>(what: &str, r: anyhow::Result<Option<T>>) -> (Option<T>, Option<String>) {
+    match r {
+        Ok(p) => (p, None),
+        Err(e) => {
+            eprintln!("peers: {e:#}");
+            (None, Some(format!("{what} did not run: {e:#}")))
+        }
+    }
 }

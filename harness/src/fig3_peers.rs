@@ -147,6 +147,76 @@ fn start(
     })
 }
 
+/// One peer comparison on a prepared [`Start`]: its case under `name`, translated, looked up
+/// in the cache (keyed by the scene texts, the input and the peer's version) or — when
+/// `compute` — run in the peer and then in geoflow, and stored.
+struct PeerCompare<'a> {
+    peer: Peer,
+    name: String,
+    out_dir: &'a Path,
+    compute: bool,
+    fresh: bool,
+}
+
+impl PeerCompare<'_> {
+    /// `notes`: the comparison's own, before the translation's.
+    #[allow(clippy::too_many_arguments)]
+    fn on(
+        &self,
+        b: &Benchmark,
+        size: &str,
+        until: f64,
+        st: &Start,
+        translate: impl FnOnce(&DemCase<2>) -> anyhow::Result<peers::Translation>,
+        mut notes: Vec<String>,
+        geoflow: impl FnOnce() -> anyhow::Result<CodeRun>,
+    ) -> anyhow::Result<Option<Fig3Pair>> {
+        let sim = &st.sim;
+        let n = sim.particles.len();
+        let dt = sim.config.dt;
+        let case = DemCase {
+            name: self.name.clone(),
+            sim,
+            lo: st.lo,
+            hi: st.hi,
+            duration: until,
+            dump_every: ((SAMPLE_EVERY / dt).round() as u64).max(1),
+        };
+        let tr = translate(&case)?;
+        notes.extend(tr.notes.iter().cloned());
+        let info = peers::find(self.peer);
+        let version = info.package_version.clone().unwrap_or_default();
+        let file = cache::path_for(
+            &cache::cache_dir().join("peers"),
+            &case.name,
+            &(dem_core::PHYSICS_REVISION, &st.key, &tr.input, &version),
+        )?;
+        if let Some(p) = cache::load::<Fig3Pair>(&file).filter(|_| !self.fresh) {
+            return Ok(Some(p));
+        }
+        if !self.compute {
+            return Ok(None);
+        }
+        if !info.available() {
+            anyhow::bail!(peers::missing(self.peer));
+        }
+        eprintln!(
+            "peers: {} on Figure 3 `{size}` ({n} discs, {} steps), then geoflow",
+            self.peer.name(),
+            tr.steps
+        );
+        let dir = self.out_dir.join(&case.name);
+        let peer = run_peer(self.peer, &tr, &case.name, &dir, n, dt, st.d_mean, b, until)?;
+        let pair = Fig3Pair {
+            geoflow: geoflow()?,
+            peer,
+            notes,
+        };
+        cache::store(&file, &pair)?;
+        Ok(Some(pair))
+    }
+}
+
 /// Runs `tr` in `peer` and reads its dump into a [`CodeRun`] at the fig3 sample times.
 #[allow(clippy::too_many_arguments)]
 fn run_peer(
@@ -263,59 +333,17 @@ pub fn run(
         ..*dp
     };
     let st = start(b, size, until, &p, progress, &|_| {})?;
-    let sim = &st.sim;
-    let n = sim.particles.len();
-    let dt = sim.config.dt;
-    let case = DemCase {
+    let run = PeerCompare {
+        peer: Peer::Lammps,
         name: format!("fig3-{size}"),
-        sim,
-        lo: st.lo,
-        hi: st.hi,
-        duration: until,
-        dump_every: ((SAMPLE_EVERY / dt).round() as u64).max(1),
+        out_dir,
+        compute,
+        fresh,
     };
-    let tr = lammps::translate(&case)?;
-    let info = peers::find(Peer::Lammps);
-    let version = info.package_version.clone().unwrap_or_default();
-    let file = cache::path_for(
-        &cache::cache_dir().join("peers"),
-        &case.name,
-        &(dem_core::PHYSICS_REVISION, &st.key, &tr.input, &version),
-    )?;
-    if let Some(p) = cache::load::<Fig3Pair>(&file).filter(|_| !fresh) {
-        return Ok(Some(p));
-    }
-    if !compute {
-        return Ok(None);
-    }
-    if !info.available() {
-        anyhow::bail!(peers::missing(Peer::Lammps));
-    }
-    eprintln!(
-        "peers: LAMMPS on Figure 3 `{size}` ({n} discs, {} steps), then geoflow",
-        tr.steps
-    );
-    let dir = out_dir.join(&case.name);
-    let lammps_run = run_peer(
-        Peer::Lammps,
-        &tr,
-        &case.name,
-        &dir,
-        n,
-        dt,
-        st.d_mean,
-        b,
-        until,
-    )?;
     // geoflow from the same state: the same run as the report's, histories cleared.
-    let geo = run_geoflow(b, size, until, &p, &|_| {})?;
-    let pair = Fig3Pair {
-        geoflow: geo,
-        peer: lammps_run,
-        notes: tr.notes,
-    };
-    cache::store(&file, &pair)?;
-    Ok(Some(pair))
+    run.on(b, size, until, &st, lammps::translate, Vec::new(), || {
+        run_geoflow(b, size, until, &p, &|_| {})
+    })
 }
 
 /// The law change that makes a geoflow run LIGGGHTS's: k_t = 8G* ([`liggghts::kt_of`] with
@@ -393,59 +421,22 @@ pub fn run_liggghts(
     drop(st0);
     let adjust = move |c: &mut SimConfig<2>| align_for_liggghts(c, LIGGGHTS_NU, e);
     let st = start(b, size, until, dp, progress, &adjust)?;
-    let sim = &st.sim;
-    let n = sim.particles.len();
-    let dt = sim.config.dt;
-    let case = DemCase {
+    let run = PeerCompare {
+        peer: Peer::Liggghts,
         name: format!("fig3-{size}-liggghts"),
-        sim,
-        lo: st.lo,
-        hi: st.hi,
-        duration: until,
-        dump_every: ((SAMPLE_EVERY / dt).round() as u64).max(1),
+        out_dir,
+        compute,
+        fresh,
     };
-    let tr = liggghts::translate(&case, LIGGGHTS_NU)?;
-    notes.extend(tr.notes.iter().cloned());
-    let info = peers::find(Peer::Liggghts);
-    let version = info.package_version.clone().unwrap_or_default();
-    let file = cache::path_for(
-        &cache::cache_dir().join("peers"),
-        &case.name,
-        &(dem_core::PHYSICS_REVISION, &st.key, &tr.input, &version),
-    )?;
-    if let Some(p) = cache::load::<Fig3Pair>(&file).filter(|_| !fresh) {
-        return Ok(Some(p));
-    }
-    if !compute {
-        return Ok(None);
-    }
-    if !info.available() {
-        anyhow::bail!(peers::missing(Peer::Liggghts));
-    }
-    eprintln!(
-        "peers: LIGGGHTS on Figure 3 `{size}` ({n} discs, {} steps), then geoflow",
-        tr.steps
-    );
-    let dir = out_dir.join(&case.name);
-    let lig = run_peer(
-        Peer::Liggghts,
-        &tr,
-        &case.name,
-        &dir,
-        n,
-        dt,
-        st.d_mean,
+    run.on(
         b,
+        size,
         until,
-    )?;
-    let geo = run_geoflow(b, size, until, dp, &adjust)?;
-    let pair = Fig3Pair {
-        geoflow: geo,
-        peer: lig,
+        &st,
+        |case| liggghts::translate(case, LIGGGHTS_NU),
         notes,
-    };
-    cache::store(&file, &pair)?;
-    Ok(Some(pair))
+        || run_geoflow(b, size, until, dp, &adjust),
+    )
 }
 
 /// A section without results: why (`missing`), or that the cache has none for this size.
