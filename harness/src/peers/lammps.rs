@@ -173,19 +173,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
     if D == 2 {
         let _ = writeln!(s, "fix             flat all enforce2d");
     }
-    if let Some(g) = &c.gravity {
-        let mag = g.g.norm();
-        if mag > 0.0 {
-            let comp = |k: usize| if k < D { g.g[k] / mag } else { 0.0 };
-            let _ = writeln!(
-                s,
-                "fix             gravity all gravity {mag:?} vector {:?} {:?} {:?}",
-                comp(0),
-                comp(1),
-                comp(2)
-            );
-        }
-    }
+    s.push_str(&super::gravity_fix(c));
     s.push_str(&drag_lines);
     let schedule = case.wall_schedule()?;
     let mut removals: Vec<(u64, String)> = Vec::new();
@@ -260,18 +248,12 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>) -> anyhow::Result<Transl
         }
     }
     let _ = writeln!(s, "timestep        {:?}", c.dt);
-    let dump = format!("dump.{}", case.name);
-    let _ = writeln!(
-        s,
-        "dump            d all custom {} {dump} id radius x y z vx vy vz",
-        case.dump_every.clamp(1, i32::MAX as u64)
+    let (dump, steps) = super::dump_and_runs(
+        &mut s,
+        case,
+        "sort id time yes format float %.10g",
+        &mut removals,
     );
-    let _ = writeln!(s, "dump_modify     d sort id time yes format float %.10g");
-    let _ = writeln!(s, "thermo_style    custom step atoms ke");
-    let _ = writeln!(s, "thermo_modify   lost ignore norm no");
-    let steps = case.steps();
-    let _ = writeln!(s, "thermo          {}", (steps / 20).max(1));
-    super::removal_runs(&mut s, &mut removals, steps);
     if ntypes > 1 {
         let _ = writeln!(s, "# {ntypes} atom types: radius bins for fix viscous");
     }

@@ -288,19 +288,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Resu
     let _ = writeln!(s, "pair_style      gran {model}");
     let _ = writeln!(s, "pair_coeff      * *");
     let _ = writeln!(s, "timestep        {:?}", c.dt);
-    if let Some(g) = &c.gravity {
-        let mag = g.g.norm();
-        if mag > 0.0 {
-            let comp = |k: usize| if k < D { g.g[k] / mag } else { 0.0 };
-            let _ = writeln!(
-                s,
-                "fix             gravity all gravity {mag:?} vector {:?} {:?} {:?}",
-                comp(0),
-                comp(1),
-                comp(2)
-            );
-        }
-    }
+    s.push_str(&super::gravity_fix(c));
     s.push_str(&drag_line);
     let schedule = case.wall_schedule()?;
     let mut removals: Vec<(u64, String)> = Vec::new();
@@ -345,18 +333,7 @@ pub fn translate<const D: usize>(case: &DemCase<'_, D>, nu: f64) -> anyhow::Resu
     if D == 2 {
         let _ = writeln!(s, "fix             flat all enforce2d");
     }
-    let dump = format!("dump.{}", case.name);
-    let _ = writeln!(
-        s,
-        "dump            d all custom {} {dump} id radius x y z vx vy vz",
-        case.dump_every.clamp(1, i32::MAX as u64)
-    );
-    let _ = writeln!(s, "dump_modify     d sort id");
-    let steps = case.steps();
-    let _ = writeln!(s, "thermo_style    custom step atoms ke");
-    let _ = writeln!(s, "thermo_modify   lost ignore norm no");
-    let _ = writeln!(s, "thermo          {}", (steps / 20).max(1));
-    super::removal_runs(&mut s, &mut removals, steps);
+    let (dump, steps) = super::dump_and_runs(&mut s, case, "sort id", &mut removals);
     Ok(Translation {
         input: s,
         data,
@@ -446,6 +423,18 @@ mod tests {
         Simulation::new(cfg, p, vec![floor, gate]).expect("valid")
     }
 
+    /// The case of [`disc_block`]: its box, 0.01 s, a dump every 10 steps.
+    fn disc_case(sim: &Simulation<2>) -> DemCase<'_, 2> {
+        DemCase {
+            name: "b".into(),
+            sim,
+            lo: [0.0, 0.0, -0.3],
+            hi: [5.0, 5.0, 0.3],
+            duration: 0.01,
+            dump_every: 10,
+        }
+    }
+
     /// The Figure 3 physics in 2D: `dimension 2` + `enforce2d`, `soft_particles yes` for the
     /// 1 MPa material, SJKR on pairs and walls, binned `fix viscous`, per-area density so that
     /// LIGGGHTS's 2D mass π r² ρ is geoflow's sphere mass, and the gate (removed at t = 0) left
@@ -453,14 +442,7 @@ mod tests {
     #[test]
     fn translates_the_2d_cohesive_block() {
         let sim = disc_block();
-        let case = DemCase {
-            name: "b".into(),
-            sim: &sim,
-            lo: [0.0, 0.0, -0.3],
-            hi: [5.0, 5.0, 0.3],
-            duration: 0.01,
-            dump_every: 10,
-        };
+        let case = disc_case(&sim);
         let t = translate(&case, 0.3).expect("translates");
         let i = &t.input;
         for want in [
@@ -511,14 +493,7 @@ mod tests {
     fn refuses_gammas_and_moving_fluid() {
         let mut sim = disc_block();
         sim.config.damping = DampingModel::LammpsGamma;
-        let case = DemCase {
-            name: "b".into(),
-            sim: &sim,
-            lo: [0.0, 0.0, -0.3],
-            hi: [5.0, 5.0, 0.3],
-            duration: 0.01,
-            dump_every: 10,
-        };
+        let case = disc_case(&sim);
         let e = translate(&case, 0.3).expect_err("γ refused").to_string();
         assert!(e.contains("restitution"), "{e}");
         let mut sim = disc_block();
@@ -536,14 +511,7 @@ mod tests {
     fn refuses_the_hooke_law() {
         let mut sim = disc_block();
         sim.config.normal = NormalModel::Hooke;
-        let case = DemCase {
-            name: "b".into(),
-            sim: &sim,
-            lo: [0.0, 0.0, -0.3],
-            hi: [5.0, 5.0, 0.3],
-            duration: 0.01,
-            dump_every: 10,
-        };
+        let case = disc_case(&sim);
         let e = translate(&case, 0.3)
             .expect_err("hooke refused")
             .to_string();

@@ -402,6 +402,50 @@ pub struct Translation {
     pub steps: u64,
 }
 
+/// The `fix gravity` line of a LAMMPS/LIGGGHTS input (the same command in both), empty
+/// without gravity.
+pub(crate) fn gravity_fix<const D: usize>(c: &dem_core::SimConfig<D>) -> String {
+    let Some(g) = &c.gravity else {
+        return String::new();
+    };
+    let mag = g.g.norm();
+    if mag <= 0.0 {
+        return String::new();
+    }
+    let comp = |k: usize| if k < D { g.g[k] / mag } else { 0.0 };
+    format!(
+        "fix             gravity all gravity {mag:?} vector {:?} {:?} {:?}\n",
+        comp(0),
+        comp(1),
+        comp(2)
+    )
+}
+
+/// The closing lines of a LAMMPS/LIGGGHTS input: the dump of `case` (with the `dump_modify`
+/// options each peer takes), the thermo output, and the runs with the fix `removals`; returns
+/// (dump file name, steps).
+pub(crate) fn dump_and_runs<const D: usize>(
+    s: &mut String,
+    case: &DemCase<'_, D>,
+    dump_modify: &str,
+    removals: &mut [(u64, String)],
+) -> (String, u64) {
+    use std::fmt::Write as _;
+    let dump = format!("dump.{}", case.name);
+    let _ = writeln!(
+        s,
+        "dump            d all custom {} {dump} id radius x y z vx vy vz",
+        case.dump_every.clamp(1, i32::MAX as u64)
+    );
+    let _ = writeln!(s, "dump_modify     d {dump_modify}");
+    let _ = writeln!(s, "thermo_style    custom step atoms ke");
+    let _ = writeln!(s, "thermo_modify   lost ignore norm no");
+    let steps = case.steps();
+    let _ = writeln!(s, "thermo          {}", (steps / 20).max(1));
+    removal_runs(s, removals, steps);
+    (dump, steps)
+}
+
 /// Appends the `run`/`unfix` commands of a run of `steps` steps during which the fixes of
 /// `removals` (step, fix id) go away, in step order.
 pub(crate) fn removal_runs(s: &mut String, removals: &mut [(u64, String)], steps: u64) {
