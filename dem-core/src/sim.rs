@@ -271,12 +271,18 @@ impl<const D: usize> Simulation<D> {
     fn with_normal<I: Instance<D>, C: Cohesion, R: Rolling>(
         &mut self,
         op: I,
-        c: C,
-        r: R,
+        cohesion: C,
+        rolling: R,
     ) -> I::Out {
+        let s = Slots {
+            cohesion,
+            rolling,
+            damping: (),
+            normal: (),
+        };
         match self.config.normal {
-            NormalModel::Hertz => self.with_damping(op, c, r, Hertz),
-            NormalModel::Hooke => self.with_damping(op, c, r, Hooke),
+            NormalModel::Hertz => self.with_damping(op, s.with_normal(Hertz)),
+            NormalModel::Hooke => self.with_damping(op, s.with_normal(Hooke)),
         }
     }
 
@@ -284,34 +290,12 @@ impl<const D: usize> Simulation<D> {
     fn with_damping<I: Instance<D>, C: Cohesion, R: Rolling, N: NormalLaw>(
         &mut self,
         op: I,
-        c: C,
-        r: R,
-        normal: N,
+        s: Slots<C, R, (), N>,
     ) -> I::Out {
         match self.config.damping {
-            DampingModel::LammpsGamma => {
-                let damping = LammpsGamma;
-                self.with_effects(
-                    op,
-                    Slots {
-                        cohesion: c,
-                        rolling: r,
-                        damping,
-                        normal,
-                    },
-                )
-            }
+            DampingModel::LammpsGamma => self.with_effects(op, s.damped(LammpsGamma)),
             DampingModel::Restitution { e } => {
-                let damping = Restitution::for_law::<N>(e);
-                self.with_effects(
-                    op,
-                    Slots {
-                        cohesion: c,
-                        rolling: r,
-                        damping,
-                        normal,
-                    },
-                )
+                self.with_effects(op, s.damped(Restitution::for_law::<N>(e)))
             }
         }
     }

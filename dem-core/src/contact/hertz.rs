@@ -66,20 +66,9 @@ pub fn elastic_energy(kn: f64, r_eff: f64, delta: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::contact::restitution_damping::LammpsGamma;
-    use crate::vector::Vect;
     use approx::assert_relative_eq;
 
-    fn geom(delta: f64, vn: f64) -> Geometry<3> {
-        Geometry {
-            n: Vect::<3>::new(0.0, 0.0, 1.0),
-            r: 1.0e-3 - delta,
-            delta,
-            r_eff: 5.0e-4,
-            m_eff: 2.0e-5,
-            vn,
-            vtr: Vect::<3>::zeros(),
-        }
-    }
+    use crate::contact::tests::head_on as geom;
 
     #[test]
     fn static_force_is_kn_sqrt_reff_delta_three_halves() {

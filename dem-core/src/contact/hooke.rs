@@ -73,21 +73,10 @@ mod tests {
     use super::*;
     use crate::contact::normal::normal_force;
     use crate::contact::restitution_damping::LammpsGamma;
-    use crate::contact::{ContactParams, Geometry};
-    use crate::vector::Vect;
+    use crate::contact::ContactParams;
     use approx::assert_relative_eq;
 
-    fn geom(delta: f64, vn: f64) -> Geometry<3> {
-        Geometry {
-            n: Vect::<3>::new(0.0, 0.0, 1.0),
-            r: 1.0e-3 - delta,
-            delta,
-            r_eff: 5.0e-4,
-            m_eff: 2.0e-5,
-            vn,
-            vtr: Vect::<3>::zeros(),
-        }
-    }
+    use crate::contact::tests::head_on as geom;
 
     #[test]
     fn force_is_linear_in_the_overlap_and_the_damping_is_lammps_hooke() {

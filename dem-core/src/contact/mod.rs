@@ -194,6 +194,28 @@ pub struct Slots<C, R, Dm, N = Hertz> {
     pub normal: N,
 }
 
+impl<C, R, Dm, N> Slots<C, R, Dm, N> {
+    /// The same selection with the damping slot `damping`.
+    pub fn damped<E>(self, damping: E) -> Slots<C, R, E, N> {
+        Slots {
+            cohesion: self.cohesion,
+            rolling: self.rolling,
+            damping,
+            normal: self.normal,
+        }
+    }
+
+    /// The same selection with the normal law `normal`.
+    pub fn with_normal<M>(self, normal: M) -> Slots<C, R, Dm, M> {
+        Slots {
+            cohesion: self.cohesion,
+            rolling: self.rolling,
+            damping: self.damping,
+            normal,
+        }
+    }
+}
+
 /// The LAMMPS `gran/hertz/history` selection.
 pub type LammpsSlots = Slots<NoCohesion, NoRolling, LammpsGamma>;
 
@@ -266,6 +288,20 @@ pub fn interact<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalL
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// A head-on contact along z of two 1 mm spheres (R_eff 0.5 mm, m_eff 2e-5 kg) at overlap
+    /// `delta`, approaching at `vn`, no slip: the law tests' common geometry.
+    pub(crate) fn head_on(delta: f64, vn: f64) -> Geometry<3> {
+        Geometry {
+            n: Vect::<3>::new(0.0, 0.0, 1.0),
+            r: 1.0e-3 - delta,
+            delta,
+            r_eff: 5.0e-4,
+            m_eff: 2.0e-5,
+            vn,
+            vtr: Vect::<3>::zeros(),
+        }
+    }
 
     #[test]
     fn slip_velocity_is_the_relative_velocity_of_the_contact_points() {
