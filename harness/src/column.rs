@@ -472,7 +472,8 @@ pub fn law_of(set: &SetSpec, sweep_best: Option<Law>) -> anyhow::Result<Law> {
     })
 }
 
-fn run_cache_file(run_text: &str) -> anyhow::Result<PathBuf> {
+/// The cache file of a run's result: keyed by the run's scene text and the physics revision.
+pub fn run_cache_file(run_text: &str) -> anyhow::Result<PathBuf> {
     cache::path_for(
         &cache::cache_dir().join("runs"),
         "column",
@@ -532,6 +533,21 @@ pub fn run_one(
     progress: bool,
 ) -> anyhow::Result<RunResult> {
     let (prep_text, run_text) = scenes(b, spec)?;
+    run_texts(b, spec, &prep_text, &run_text, fresh, out_dir, progress)
+}
+
+/// [`run_one`] from the scene texts (derived by [`scenes`] and possibly changed further:
+/// `harness cost` varies the run's time step and skin this way); cached by the run text.
+pub fn run_texts(
+    b: &Benchmark,
+    spec: &RunSpec,
+    prep_text: &str,
+    run_text: &str,
+    fresh: bool,
+    out_dir: Option<&Path>,
+    progress: bool,
+) -> anyhow::Result<RunResult> {
+    let (prep_text, run_text) = (prep_text.to_string(), run_text.to_string());
     let cache_file = run_cache_file(&run_text)?;
     if !fresh {
         if let Some(r) = cache::load::<RunResult>(&cache_file) {

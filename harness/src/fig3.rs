@@ -369,7 +369,8 @@ pub fn load_benchmark() -> anyhow::Result<Benchmark> {
     Ok(b)
 }
 
-fn size_spec<'a>(b: &'a Benchmark, size: &str) -> anyhow::Result<&'a SizeSpec> {
+/// The size `size` of the benchmark (an error naming the sizes there are).
+pub fn size_spec<'a>(b: &'a Benchmark, size: &str) -> anyhow::Result<&'a SizeSpec> {
     b.sizes.get(size).with_context(|| {
         format!(
             "no size `{size}` in fig3.toml (sizes: {:?})",
@@ -691,6 +692,35 @@ pub fn run_dem_law(
     adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
 ) -> anyhow::Result<DemRun> {
     let sc = dem_scenes_law(b, size, until, p, law)?;
+    run_dem_scenes(
+        b,
+        &sc,
+        until,
+        p,
+        no_gravity,
+        fresh_histories,
+        progress,
+        frames_at,
+        frame,
+        adjust,
+    )
+}
+
+/// [`run_dem_law`] from the scene texts `sc` (derived by [`dem_scenes_law`] and possibly
+/// changed further: `harness cost` varies the seed, the time step and the skin this way).
+#[allow(clippy::too_many_arguments)]
+pub fn run_dem_scenes(
+    b: &Benchmark,
+    sc: &DemScenes,
+    until: f64,
+    p: &DemParams,
+    no_gravity: bool,
+    fresh_histories: bool,
+    progress: bool,
+    frames_at: &[f64],
+    frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
+    adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
+) -> anyhow::Result<DemRun> {
     let path = root().join(&b.dem_scene);
     let prep_scene = Scene::parse(&sc.prep, &path)?;
     let (settled, prep_built, settle) = prepare::<2>(&prep_scene, &sc.prep, &path, progress)?;
@@ -796,6 +826,20 @@ pub fn run_cip(
     frame: &mut dyn FnMut(&Cip) -> anyhow::Result<()>,
 ) -> anyhow::Result<CipRun> {
     let text = cip_scene(b, size, until, p, no_gravity)?;
+    run_cip_text(b, &text, until, p, frames_at, frame)
+}
+
+/// [`run_cip`] from the scene text (derived by [`cip_scene`] and possibly changed further:
+/// `harness cost` varies the cell size and the CFL number this way).
+pub fn run_cip_text(
+    b: &Benchmark,
+    text: &str,
+    until: f64,
+    p: &CipParams,
+    frames_at: &[f64],
+    frame: &mut dyn FnMut(&Cip) -> anyhow::Result<()>,
+) -> anyhow::Result<CipRun> {
+    let text = text.to_string();
     let path = root().join(&b.cip_scene);
     let cscene = CipScene::parse(&text, &path)?;
     let cb = cscene.build(&text, &path)?;

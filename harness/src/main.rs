@@ -93,6 +93,28 @@ enum Command {
         #[arg(long)]
         peers: bool,
     },
+    /// What accuracy costs in time: resolution ladders of the DEM and the CIP on Figure 3
+    /// (`fig3`) or the sand column (`column`), data/benchmarks/cost.toml → reports/cost.md,
+    /// cost_fig3.png, cost_column.png. Finished runs are cached: rerun to resume.
+    Cost {
+        /// `fig3` or `column`.
+        case: String,
+        /// Ladder set of cost.toml: `ci` (3 rungs, the test) or `default` (the report).
+        #[arg(long, default_value = "default")]
+        size: String,
+        /// Ignore cached runs (they are still written).
+        #[arg(long)]
+        fresh: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Folder for the report and the figures.
+        #[arg(long, default_value = "reports")]
+        report_dir: PathBuf,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// The peer codes (LAMMPS, LIGGGHTS, YADE, OpenFOAM): which are installed, or install them.
     Peers {
         #[command(subcommand)]
@@ -497,6 +519,35 @@ fn main() -> Result<()> {
             for (name, desc) in run::list_scenes()? {
                 println!("{name:24} {desc}");
             }
+        }
+        Command::Cost {
+            case,
+            size,
+            fresh,
+            threads,
+            report_dir,
+            quiet,
+        } => {
+            if let Some(n) = threads {
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global()?;
+            }
+            let r = harness::cost::run(
+                &case,
+                &harness::cost::CostOptions {
+                    size,
+                    report_dir: report_dir.clone(),
+                    progress: !quiet,
+                    fresh,
+                },
+            )?;
+            println!(
+                "{} runs ({} failed); wrote {}",
+                r.points.len(),
+                r.points.iter().filter(|p| p.failed.is_some()).count(),
+                report_dir.join("cost.md").display()
+            );
         }
         Command::Bench {
             scene,
