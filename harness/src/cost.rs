@@ -69,6 +69,9 @@ pub struct Fig3Ladders {
     pub skins: Vec<f64>,
     /// The recommendation's bound on the discretisation error.
     pub recommend_within: f64,
+    /// Said in the report (what the ladders leave out and why).
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 /// The ladders of one column size (`[column.<size>]`).
@@ -94,6 +97,9 @@ pub struct ColumnLadders {
     pub skins: Vec<f64>,
     /// The recommendation's bound on the discretisation error.
     pub recommend_within: f64,
+    /// Said in the report.
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 /// `data/benchmarks/cost.toml`.
@@ -1113,7 +1119,10 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
             l.base_size, d0, base.dem_dt, dp.friction, dp.drag, dp.cohesion, base.cip_dx, cp.eta0
         ),
         format!("Errors at t = {t} s, front threshold h_f = {h_f} m; DEM seeds {:?}; recommendation bound {} (mean + 1 sd of the profile error against the finest rung).", l.seeds, l.recommend_within),
-    ];
+    ]
+    .into_iter()
+    .chain(l.notes.iter().cloned())
+    .collect();
     let missing = points.iter().filter(|p| p.missing).count();
     Ok(CaseReport {
         case: "fig3".into(),
@@ -1441,7 +1450,10 @@ pub fn column_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseR
             "Errors: final D_h against the finest rung (same seed, else its seed-mean) and against the experiment's {:.2} cm; seeds {:?}; recommendation bound {} (mean + 1 sd against the finest rung).",
             d_exp * 100.0, l.seeds, l.recommend_within
         ),
-    ];
+    ]
+    .into_iter()
+    .chain(l.notes.iter().cloned())
+    .collect();
     let missing = points.iter().filter(|p| p.missing).count();
     Ok(CaseReport {
         case: "column".into(),
@@ -1722,6 +1734,88 @@ fn case_section(md: &mut String, r: &CaseReport, title: &str, dir: &Path) -> any
         }
         (None, None) => {}
     }
+    let _ = writeln!(md, "### Pareto front\n");
+    let _ = writeln!(
+        md,
+        "Rungs that no other rung of the same method beats on both wall time and error (the \
+         dashed lines of the figure), cheapest first:\n"
+    );
+    for (method, name) in [(Method::Dem, "DEM"), (Method::Cip, "CIP")] {
+        for (model, what) in [(false, "discretisation error"), (true, "model error")] {
+            let rungs: Vec<(Knob, &Rung)> = r
+                .ladders
+                .iter()
+                .filter(|l| l.knob.method() == method && l.knob != Knob::Skin)
+                .flat_map(|l| l.rungs.iter().map(move |g| (l.knob, g)))
+                .filter(|(_, g)| g.runs > 0)
+                .collect();
+            if rungs.is_empty() {
+                continue;
+            }
+            let pts: Vec<(f64, f64)> = rungs
+                .iter()
+                .map(|(_, g)| {
+                    let e = if model { g.model.0 } else { g.disc.0 };
+                    (g.wall.0, if e > 0.0 { e } else { f64::NAN })
+                })
+                .collect();
+            let front: Vec<String> = pareto(&pts)
+                .into_iter()
+                .map(|i| {
+                    format!(
+                        "{} = {} ({:.1} s, {})",
+                        rungs[i].0.short(),
+                        fmt_num(rungs[i].1.value),
+                        pts[i].0,
+                        fmt_pct(pts[i].1)
+                    )
+                })
+                .collect();
+            let _ = writeln!(md, "- {name}, {what}: {}", front.join(" → "));
+        }
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(
+        md,
+        "<details><summary>Every run ({})</summary>\n\n| knob | value | seed | particles / cells | steps | wall (s) | peak MiB | load before → after | disc. {} | model {} |\n|---|---|---|---|---|---|---|---|---|---|",
+        r.points.len(),
+        if r.case == "fig3" { "profile / front / IoU" } else { "D_h" },
+        if r.case == "fig3" { "profile / front / IoU" } else { "D_h" },
+    );
+    let errs = |e: &Option<Errors>| match e {
+        None => "–".to_string(),
+        Some(e) => match (e.front, e.iou, e.signed) {
+            (Some(f), Some(i), _) => {
+                format!("{} / {} / {}", fmt_pct(e.primary), fmt_pct(f), fmt_num(i))
+            }
+            (_, _, Some(sg)) => format!("{:+.1} %", 100.0 * sg),
+            _ => fmt_pct(e.primary),
+        },
+    };
+    for p in &r.points {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} → {:.2} | {} | {} |",
+            p.knob.short(),
+            fmt_num(p.value),
+            p.seed.map_or("–".into(), |s| s.to_string()),
+            p.size,
+            p.steps,
+            if p.failed.is_some() {
+                "failed".into()
+            } else if p.missing {
+                "not run".into()
+            } else {
+                fmt_num(p.wall)
+            },
+            fmt_num(p.peak_mib),
+            p.load[0],
+            p.load[1],
+            errs(&p.disc),
+            errs(&p.model),
+        );
+    }
+    let _ = writeln!(md, "\n</details>\n");
     let failed: Vec<&Point> = r.points.iter().filter(|p| p.failed.is_some()).collect();
     if !failed.is_empty() {
         let _ = writeln!(md, "Failed runs (kept in the tables as failures):\n");
