@@ -15,6 +15,20 @@ const COLOURS: [RGBColor; 4] = [
     RGBColor(20, 150, 60),
 ];
 
+/// A log-axis tick label: three significant digits, no trailing zeros.
+fn tick(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let digits = (2 - v.log10().floor() as i32).max(0) as usize;
+    let s = format!("{v:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow::anyhow!("{e:?}")
 }
@@ -62,6 +76,9 @@ fn panel(
         .map_err(err)?;
     chart
         .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .x_desc("wall time per run (s)")
         .y_desc(if model {
             "model error (against the reference)"
