@@ -328,6 +328,12 @@ fn cores() -> f64 {
     std::thread::available_parallelism().map_or(1, |n| n.get()) as f64
 }
 
+/// A run timed while the 1-minute load average (its own threads included) was above the core
+/// count by more than half a core: something else was running.
+fn is_loaded(load: &[f64; 2]) -> bool {
+    load.iter().any(|&l| l > cores() + 0.5)
+}
+
 fn summarise(knob: Knob, points: &[Point], within: f64) -> Ladder {
     let mut values: Vec<f64> = points
         .iter()
@@ -371,7 +377,7 @@ fn summarise(knob: Knob, points: &[Point], within: f64) -> Ladder {
                 model_front: mean_sd(ok.iter().filter_map(|p| p.model.and_then(|e| e.front))).0,
                 model_iou: mean_sd(ok.iter().filter_map(|p| p.model.and_then(|e| e.iou))).0,
                 model_signed: mean_sd(ok.iter().filter_map(|p| p.model.and_then(|e| e.signed))).0,
-                loaded: ok.iter().any(|p| p.load.iter().any(|&l| l > cores() + 0.5)),
+                loaded: ok.iter().any(|p| is_loaded(&p.load)),
             }
         })
         .collect();
@@ -499,6 +505,9 @@ pub struct CostOptions {
     pub progress: bool,
     /// Ignore cached runs (they are still written).
     pub fresh: bool,
+    /// Run again the cached runs that were timed on a loaded machine (load average above the
+    /// core count), so that the report's wall times are a quiet machine's.
+    pub rerun_loaded: bool,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -584,13 +593,20 @@ fn reset_peak() -> bool {
 fn measured<T: Serialize + serde::de::DeserializeOwned>(
     file: &Path,
     fresh: bool,
+    rerun_loaded: bool,
     cache_only: bool,
     label: &str,
     f: impl FnOnce() -> anyhow::Result<T>,
 ) -> anyhow::Result<Option<(Cached<T>, bool)>> {
     if !fresh {
         if let Some(c) = cache::load::<Cached<T>>(file) {
-            return Ok(Some((c, true)));
+            if cache_only || !(rerun_loaded && is_loaded(&c.load)) {
+                return Ok(Some((c, true)));
+            }
+            eprintln!(
+                "  {label}: timed on a loaded machine (load {:.2} → {:.2}), again",
+                c.load[0], c.load[1]
+            );
         }
     }
     if cache_only {
@@ -767,21 +783,28 @@ impl Fig3Runner<'_> {
             skin.map_or(String::new(), |s| format!(", skin {s} d"))
         );
         let (b, until, progress) = (&self.b, self.l.time, self.opts.progress);
-        let r = measured(&file, fresh, self.cache_only, &label, || {
-            eprintln!("  {label} …");
-            outcome(fig3::run_dem_scenes(
-                b,
-                &sc,
-                until,
-                &p,
-                false,
-                false,
-                progress,
-                &[],
-                &mut |_| Ok(()),
-                &|_| {},
-            ))
-        })?;
+        let r = measured(
+            &file,
+            fresh,
+            self.opts.rerun_loaded,
+            self.cache_only,
+            &label,
+            || {
+                eprintln!("  {label} …");
+                outcome(fig3::run_dem_scenes(
+                    b,
+                    &sc,
+                    until,
+                    &p,
+                    false,
+                    false,
+                    progress,
+                    &[],
+                    &mut |_| Ok(()),
+                    &|_| {},
+                ))
+            },
+        )?;
         Ok(r.map(|(c, cached)| {
             let (run, meta) = c.split();
             (run, meta, cached)
@@ -812,12 +835,19 @@ impl Fig3Runner<'_> {
         let file = cache::path_for(&cost_dir(), "fig3-cip", &key)?;
         let label = format!("fig3 CIP dx = {dx} m, CFL {cfl}");
         let (b, until, cp, fresh) = (&self.b, self.l.time, self.cp, self.opts.fresh);
-        let r = measured(&file, fresh, self.cache_only, &label, || {
-            eprintln!("  {label} …");
-            outcome(fig3::run_cip_text(b, &text, until, &cp, &[], &mut |_| {
-                Ok(())
-            }))
-        })?;
+        let r = measured(
+            &file,
+            fresh,
+            self.opts.rerun_loaded,
+            self.cache_only,
+            &label,
+            || {
+                eprintln!("  {label} …");
+                outcome(fig3::run_cip_text(b, &text, until, &cp, &[], &mut |_| {
+                    Ok(())
+                }))
+            },
+        )?;
         Ok(r.map(|(c, cached)| {
             let (run, meta) = c.split();
             (run, meta, cached)
@@ -1228,6 +1258,7 @@ impl ColumnRunner<'_> {
         let r = measured(
             &file,
             fresh,
+            self.opts.rerun_loaded,
             self.cache_only && from_column.is_none(),
             &label,
             || {
@@ -1249,7 +1280,7 @@ impl ColumnRunner<'_> {
                     run: (),
                     elapsed: c.elapsed,
                     peak_mib: if taken { f64::NAN } else { c.peak_mib },
-                    load: c.load,
+                    load: if taken { [f64::NAN; 2] } else { c.load },
                 },
                 cached,
             )
@@ -1513,6 +1544,13 @@ fn write_all(
     );
     let _ = writeln!(
         md,
+        "Peak memory is the process's resident peak during the run, after a reset to the \
+         resident set at its start (memory the allocator kept from an earlier, larger run \
+         counts). A rung marked (loaded) was timed while the load average exceeded the core \
+         count (`--rerun-loaded` times such runs again).\n"
+    );
+    let _ = writeln!(
+        md,
         "Each ladder varies one knob of one method, every other knob at the base size. Two \
          errors are kept apart: the **discretisation error** against the finest rung of the \
          same ladder (same seed — in the time-step ladder the same packing; the seed-mean where \
@@ -1682,7 +1720,15 @@ fn case_section(md: &mut String, r: &CaseReport, title: &str, dir: &Path) -> any
                 let _ = writeln!(
                     md,
                     "Observed order of convergence (discretisation error ∝ knob^p, rungs coarser \
-                     than the reference): **p = {p:.2}**."
+                     than the reference): **p = {p:.2}**.{}",
+                    if p.abs() < 0.5 {
+                        " The error hardly falls along this ladder: over these rungs it is at a \
+                         floor (the trajectories' sensitivity to any perturbation, or the seeds' \
+                         scatter), not the truncation error of the scheme, so a finer setting \
+                         buys nothing measurable here."
+                    } else {
+                        ""
+                    }
                 );
             }
             None => {
@@ -1795,7 +1841,7 @@ fn case_section(md: &mut String, r: &CaseReport, title: &str, dir: &Path) -> any
     for p in &r.points {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} → {:.2} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             p.knob.short(),
             fmt_num(p.value),
             p.seed.map_or("–".into(), |s| s.to_string()),
@@ -1809,8 +1855,11 @@ fn case_section(md: &mut String, r: &CaseReport, title: &str, dir: &Path) -> any
                 fmt_num(p.wall)
             },
             fmt_num(p.peak_mib),
-            p.load[0],
-            p.load[1],
+            if p.load.iter().all(|l| l.is_finite()) {
+                format!("{:.2} → {:.2}", p.load[0], p.load[1])
+            } else {
+                "– (from `harness column`)".into()
+            },
             errs(&p.disc),
             errs(&p.model),
         );

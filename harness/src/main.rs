@@ -105,6 +105,9 @@ enum Command {
         /// Ignore cached runs (they are still written).
         #[arg(long)]
         fresh: bool,
+        /// Time again the cached runs that were timed on a loaded machine.
+        #[arg(long)]
+        rerun_loaded: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -524,6 +527,7 @@ fn main() -> Result<()> {
             case,
             size,
             fresh,
+            rerun_loaded,
             threads,
             report_dir,
             quiet,
@@ -540,6 +544,7 @@ fn main() -> Result<()> {
                     report_dir: report_dir.clone(),
                     progress: !quiet,
                     fresh,
+                    rerun_loaded,
                 },
             )?;
             println!(

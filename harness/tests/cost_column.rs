@@ -23,6 +23,7 @@ fn ci_grain_ladder_converges_beyond_the_seed_spread() {
         report_dir: dir.join("reports"),
         progress: false,
         fresh: false,
+        rerun_loaded: false,
     };
     let r = cost::run("column", &opts).unwrap();
     assert!(r.points.iter().all(|p| p.failed.is_none() && !p.missing));

@@ -29,6 +29,7 @@ fn ci_ladders_converge_and_the_recommendation_holds_for_a_new_seed() {
         report_dir: dir.join("reports"),
         progress: false,
         fresh: false,
+        rerun_loaded: false,
     };
     let r = cost::run("fig3", &opts).unwrap();
     assert!(
