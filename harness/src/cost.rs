@@ -1758,6 +1758,54 @@ fn case_section(md: &mut String, r: &CaseReport, title: &str, dir: &Path) -> any
             }
         }
     }
+    let _ = writeln!(md, "### Reading\n");
+    for (method, name) in [(Method::Dem, "DEM"), (Method::Cip, "CIP")] {
+        let rungs: Vec<&Rung> = r
+            .ladders
+            .iter()
+            .filter(|l| l.knob.method() == method && l.knob != Knob::Skin)
+            .flat_map(|l| l.rungs.iter())
+            .filter(|g| g.runs > 0)
+            .collect();
+        if rungs.is_empty() {
+            continue;
+        }
+        let (lo, hi) = rungs
+            .iter()
+            .map(|g| g.model.0)
+            .fold((f64::INFINITY, 0.0f64), |(a, b), e| (a.min(e), b.max(e)));
+        let rec: Vec<String> = r
+            .ladders
+            .iter()
+            .filter(|l| l.knob.method() == method && l.knob != Knob::Skin)
+            .map(|l| match l.recommended {
+                Some(i) => format!(
+                    "{} at {} = {} (recommended)",
+                    fmt_pm(l.rungs[i].disc, l.rungs[i].runs),
+                    l.knob.short(),
+                    fmt_num(l.rungs[i].value)
+                ),
+                None => {
+                    let c = l.rungs.len().saturating_sub(2);
+                    format!(
+                        "{} at {} = {}, the finest rung but one (none within the bound)",
+                        fmt_pm(l.rungs[c].disc, l.rungs[c].runs),
+                        l.knob.short(),
+                        fmt_num(l.rungs[c].value)
+                    )
+                }
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "- {name}: the model error of every rung lies between {} and {}; the discretisation \
+             error is {}.",
+            fmt_pct(lo),
+            fmt_pct(hi),
+            rec.join(", ")
+        );
+    }
+    let _ = writeln!(md);
     let _ = writeln!(md, "### Check of the recommendation\n");
     match (&r.check, &r.no_check) {
         (Some(c), _) => {
