@@ -1509,11 +1509,11 @@ pub fn run(case: &str, opts: &CostOptions) -> anyhow::Result<CaseReport> {
     let (f, c) = match case {
         "fig3" => {
             let f = fig3_case(opts, false)?;
-            (f, column_case(opts, true).ok())
+            (f, from_cache("column", column_case(opts, true)))
         }
         "column" => {
             let c = column_case(opts, false)?;
-            let f = fig3_case(opts, true).ok();
+            let f = from_cache("fig3", fig3_case(opts, true));
             let rep = c.clone();
             write_all(opts, f.as_ref(), Some(&c))?;
             return Ok(rep);
@@ -1522,6 +1522,12 @@ pub fn run(case: &str, opts: &CostOptions) -> anyhow::Result<CaseReport> {
     };
     write_all(opts, Some(&f), c.as_ref())?;
     Ok(f)
+}
+
+/// The other case, rebuilt from the cache: an error there is said, and its section left out.
+fn from_cache(case: &str, r: anyhow::Result<CaseReport>) -> Option<CaseReport> {
+    r.map_err(|e| eprintln!("warning: the {case} section of cost.md is left out: {e:#}"))
+        .ok()
 }
 
 fn write_all(
