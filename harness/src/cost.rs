@@ -490,8 +490,13 @@ pub struct CaseReport {
     pub no_check: Option<String>,
     /// The settings the ladders share (for the report).
     pub setup: Vec<String>,
-    /// Runs missing from the cache (cache-only rebuild).
-    pub missing: usize,
+}
+
+impl CaseReport {
+    /// Runs missing from the cache (a cache-only rebuild).
+    pub fn missing(&self) -> usize {
+        self.points.iter().filter(|p| p.missing).count()
+    }
 }
 
 /// Options of `harness cost`.
@@ -531,52 +536,60 @@ impl<T> Cached<T> {
     }
 }
 
-/// The check of the time-step recommendation `f` with seed `seed` from its run `rec` and the
-/// same seed's finest-step run `fin`, whose (discretisation, model) errors are `errs`.
-fn check_of(
+/// The check of the recommendation of the time-step ladder `dtl` (or why there is none): a
+/// run with the new seed `seed` at the recommended fraction, never from the cache
+/// (`run(fraction, fresh)`), and that seed's run at the finest fraction; `errs(rec, fin)` gives
+/// the recommended run's (discretisation, model) errors.
+fn check_run<V>(
     case: &str,
-    f: f64,
+    dtl: &Ladder,
     seed: u64,
     within: f64,
-    rec: &Point,
-    fin: &Point,
-    errs: Option<(f64, f64)>,
-) -> (Option<Check>, Option<String>) {
-    match errs {
-        Some((disc, model)) => (
-            Some(Check {
-                knob: Knob::DtFraction,
-                value: f,
-                seed,
-                disc,
-                model,
-                within,
-                wall: rec.wall,
-                passed: disc <= within,
-            }),
+    fresh: bool,
+    cache_only: bool,
+    mut run: impl FnMut(f64, bool) -> anyhow::Result<Raw<V>>,
+    errs: impl Fn(&V, &V) -> (f64, f64),
+) -> anyhow::Result<(Option<Check>, Option<String>)> {
+    let Some(i) = dtl.recommended else {
+        return Ok((
             None,
-        ),
-        None => (
+            Some(
+                "no time step coarser than the finest is within the bound: there is no cheaper \
+                 setting to check"
+                    .into(),
+            ),
+        ));
+    };
+    let (f, finest) = (dtl.rungs[i].value, dtl.rungs[dtl.rungs.len() - 1].value);
+    // Never from the cache: the check is a new run (it is still stored). A cache-only
+    // rebuild shows the last one.
+    let rec = run(f, !cache_only)?;
+    let fin = run(finest, fresh)?;
+    Ok(match (&rec.v, &fin.v) {
+        (Some(a), Some(b)) => {
+            let (disc, model) = errs(a, b);
+            (
+                Some(Check {
+                    knob: Knob::DtFraction,
+                    value: f,
+                    seed,
+                    disc,
+                    model,
+                    within,
+                    wall: rec.point.wall,
+                    passed: disc <= within,
+                }),
+                None,
+            )
+        }
+        _ => (
             None,
-            Some(match (&rec.failed, &fin.failed) {
+            Some(match (&rec.point.failed, &fin.point.failed) {
                 (Some(m), _) | (_, Some(m)) => format!("the check run failed: {m}"),
                 _ => format!("the check runs are not in the cache: run `harness cost {case}`"),
             }),
         ),
-    }
-}
-
-/// The time steps (recommended, finest) of the check of a time-step ladder, or why there is
-/// no check.
-fn check_plan(dtl: &Ladder) -> Result<(f64, f64), String> {
-    match dtl.recommended {
-        None => Err(
-            "no time step coarser than the finest is within the bound: there is no \
-                     cheaper setting to check"
-                .into(),
-        ),
-        Some(i) => Ok((dtl.rungs[i].value, dtl.rungs[dtl.rungs.len() - 1].value)),
-    }
+    })
 }
 
 fn cost_dir() -> PathBuf {
@@ -657,6 +670,22 @@ fn is_simulation_failure(e: &anyhow::Error) -> bool {
     })
 }
 
+/// The hard time-step limit of the run scene of grain `d` and `seed`, built once (`build`).
+fn limit_of(
+    limits: &mut BTreeMap<(u64, u64), f64>,
+    d: f64,
+    seed: u64,
+    build: impl FnOnce() -> anyhow::Result<f64>,
+) -> anyhow::Result<f64> {
+    let key = (d.to_bits(), seed);
+    if let Some(&l) = limits.get(&key) {
+        return Ok(l);
+    }
+    let l = build()?;
+    limits.insert(key, l);
+    Ok(l)
+}
+
 fn rel_close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
@@ -675,6 +704,10 @@ struct Fig3Runner<'a> {
     base: SizeSpec,
     dp: DemParams,
     cp: CipParams,
+    /// The base CIP scene's (CFL number, dt cap).
+    cip_base: (f64, f64),
+    /// The hard time-step limit of each (grain diameter bits, seed).
+    limits: BTreeMap<(u64, u64), f64>,
     opts: &'a CostOptions,
     cache_only: bool,
 }
@@ -741,10 +774,13 @@ impl Fig3Runner<'_> {
             }
         }
         if let Some(f) = fraction {
-            let path = fig3::root().join(&self.b.dem_scene);
-            let text = toml::to_string(&run)?;
-            let built = Scene::parse(&text, &path)?.build::<2>(&text, &path)?;
-            set(&mut run, &["run", "dt"], (f * built.bounds.dt_limit).into())?;
+            let limit = limit_of(&mut self.limits, d, seed, || {
+                let path = fig3::root().join(&self.b.dem_scene);
+                let text = toml::to_string(&run)?;
+                let built = Scene::parse(&text, &path)?.build::<2>(&text, &path)?;
+                Ok(built.bounds.dt_limit)
+            })?;
+            set(&mut run, &["run", "dt"], (f * limit).into())?;
         }
         if let Some(s) = skin {
             set(&mut run, &["run", "skin"], (s * d).into())?;
@@ -814,14 +850,13 @@ impl Fig3Runner<'_> {
     fn cip(&mut self, dx: f64, cfl: f64) -> anyhow::Result<CipOut> {
         let text = fig3::cip_scene(&self.b, &self.l.base_size, self.l.time, &self.cp, false)?;
         let mut t: toml::Table = text.parse()?;
-        let path = fig3::root().join(&self.b.cip_scene);
-        let base = crate::cip_run::CipScene::parse(&text, &path)?.build(&text, &path)?;
+        let (base_cfl, base_dt_max) = self.cip_base;
         set(&mut t, &["domain", "dx"], dx.into())?;
         set(&mut t, &["run", "cfl"], cfl.into())?;
         set(
             &mut t,
             &["run", "dt_max"],
-            (base.config.dt_max * cfl / base.config.cfl).into(),
+            (base_dt_max * cfl / base_cfl).into(),
         )?;
         let text = toml::to_string(&t)?;
         let times = fig3::sample_times(&self.b, self.l.time);
@@ -864,7 +899,7 @@ fn profiles_of(samples: &[fig3::Sample], p0: &Profile, t: f64) -> Option<(Profil
 }
 
 /// The seed-mean of profiles (column by column).
-fn mean_profiles(ps: &[(Profile, Profile)]) -> Option<(Profile, Profile)> {
+fn mean_profiles(ps: &[&(Profile, Profile)]) -> Option<(Profile, Profile)> {
     let first = ps.first()?;
     let mut a = first.0.clone();
     let mut a0 = first.1.clone();
@@ -876,22 +911,26 @@ fn mean_profiles(ps: &[(Profile, Profile)]) -> Option<(Profile, Profile)> {
     Some((a, a0))
 }
 
-struct Fig3Raw {
+/// One run with what its errors are computed from (`V`: Figure 3 the profiles at the scored
+/// time and at release, the column its final D_h and a hash of the final positions).
+#[derive(Clone)]
+struct Raw<V> {
     knob: Knob,
     value: f64,
     seed: Option<u64>,
-    prof: Option<(Profile, Profile)>,
+    v: Option<V>,
     point: Point,
 }
 
-fn point_of(
+/// The [`Raw`] of a run's outcome `out`: `fill` takes what was measured from a finished run.
+fn raw_of<T, V>(
     knob: Knob,
     value: f64,
     seed: Option<u64>,
-    meta: Option<&Cached<()>>,
-    cached: bool,
-) -> Point {
-    Point {
+    out: Out<T>,
+    fill: impl FnOnce(&mut Point, T) -> Option<V>,
+) -> Raw<V> {
+    let mut point = Point {
         knob,
         value,
         seed,
@@ -900,103 +939,135 @@ fn point_of(
         steps: 0,
         work: f64::NAN,
         wall: f64::NAN,
-        peak_mib: meta.map_or(f64::NAN, |m| m.peak_mib),
-        load: meta.map_or([f64::NAN; 2], |m| m.load),
-        cached,
+        peak_mib: f64::NAN,
+        load: [f64::NAN; 2],
+        cached: false,
         disc: None,
         model: None,
         failed: None,
-        missing: meta.is_none(),
-    }
-}
-
-fn dem_raw(knob: Knob, value: f64, seed: u64, out: DemOut, t: f64) -> Fig3Raw {
-    let mut point = point_of(
-        knob,
-        value,
-        Some(seed),
-        out.as_ref().map(|o| &o.1),
-        out.as_ref().is_some_and(|o| o.2),
-    );
-    let mut prof = None;
-    if let Some((o, _, _)) = out {
+        missing: out.is_none(),
+    };
+    let mut v = None;
+    if let Some((o, meta, cached)) = out {
+        point.peak_mib = meta.peak_mib;
+        point.load = meta.load;
+        point.cached = cached;
         match o {
-            Outcome::Done(r) => {
-                let steps = (t / r.dt).round() as u64;
-                point.dt = r.dt;
-                point.size = r.particles;
-                point.steps = steps;
-                point.work = r.particles as f64 * steps as f64;
-                point.wall = r.wall.0;
-                prof = profiles_of(&r.samples, &r.profile0, t);
-            }
+            Outcome::Done(r) => v = fill(&mut point, r),
             Outcome::Failed(m) => point.failed = Some(m),
         }
     }
-    Fig3Raw {
+    Raw {
         knob,
         value,
-        seed: Some(seed),
-        prof,
+        seed,
+        v,
         point,
     }
 }
 
-fn cip_raw(knob: Knob, value: f64, out: CipOut, t: f64) -> Fig3Raw {
-    let mut point = point_of(
-        knob,
-        value,
-        None,
-        out.as_ref().map(|o| &o.1),
-        out.as_ref().is_some_and(|o| o.2),
-    );
-    let mut prof = None;
-    if let Some((o, _, _)) = out {
-        match o {
-            Outcome::Done(r) => {
-                let cells = r.grid[0] * r.grid[1];
-                let work = r.wall.0 * r.wall.1;
-                let steps = (work / cells as f64).round() as u64;
-                point.size = cells;
-                point.steps = steps;
-                point.work = work;
-                point.dt = t / steps.max(1) as f64;
-                point.wall = r.wall.0;
-                prof = profiles_of(&r.samples, &r.profile0, t);
-            }
-            Outcome::Failed(m) => point.failed = Some(m),
-        }
-    }
-    Fig3Raw {
-        knob,
-        value,
-        seed: None,
-        prof,
-        point,
-    }
+fn dem_raw(knob: Knob, value: f64, seed: u64, out: DemOut, t: f64) -> Raw<(Profile, Profile)> {
+    raw_of(knob, value, Some(seed), out, |p, r| {
+        let steps = (t / r.dt).round() as u64;
+        p.dt = r.dt;
+        p.size = r.particles;
+        p.steps = steps;
+        p.work = r.particles as f64 * steps as f64;
+        p.wall = r.wall.0;
+        profiles_of(&r.samples, &r.profile0, t)
+    })
 }
 
-/// The reference of a ladder's rung `value`/`seed`: the finest rung's run of the same seed,
-/// else the finest rung's seed-mean.
-fn finest_ref(raw: &[Fig3Raw], knob: Knob, seed: Option<u64>) -> Option<(Profile, Profile)> {
+fn cip_raw(knob: Knob, value: f64, out: CipOut, t: f64) -> Raw<(Profile, Profile)> {
+    raw_of(knob, value, None, out, |p, r| {
+        let cells = r.grid[0] * r.grid[1];
+        let work = r.wall.0 * r.wall.1;
+        let steps = (work / cells as f64).round() as u64;
+        p.size = cells;
+        p.steps = steps;
+        p.work = work;
+        p.dt = t / steps.max(1) as f64;
+        p.wall = r.wall.0;
+        profiles_of(&r.samples, &r.profile0, t)
+    })
+}
+
+/// What a run of `knob` with `seed` is compared with: the finest rung's run of the same seed,
+/// else every run of the finest rung (to be averaged).
+fn finest_of<V>(raw: &[Raw<V>], knob: Knob, seed: Option<u64>) -> Vec<&V> {
     let finest = raw
         .iter()
-        .filter(|r| r.knob == knob && r.prof.is_some())
+        .filter(|r| r.knob == knob && r.v.is_some())
         .map(|r| r.value)
         .fold(f64::INFINITY, f64::min);
-    let rungs: Vec<&Fig3Raw> = raw
+    let rung: Vec<&Raw<V>> = raw
         .iter()
-        .filter(|r| r.knob == knob && r.value == finest && r.prof.is_some())
+        .filter(|r| r.knob == knob && r.value == finest && r.v.is_some())
         .collect();
-    if let Some(r) = rungs.iter().find(|r| r.seed == seed) {
-        return r.prof.clone();
+    match rung.iter().find(|r| r.seed == seed) {
+        Some(r) => r.v.iter().collect(),
+        None => rung.iter().filter_map(|r| r.v.as_ref()).collect(),
     }
-    mean_profiles(
-        &rungs
-            .iter()
-            .filter_map(|r| r.prof.clone())
-            .collect::<Vec<_>>(),
-    )
+}
+
+/// Whether every skin run gave the same result `key` (None: not all of them are there).
+fn all_same<V, K: PartialEq>(runs: &[Raw<V>], key: impl Fn(&V) -> K) -> Option<bool> {
+    let keys: Option<Vec<K>> = runs.iter().map(|r| r.v.as_ref().map(&key)).collect();
+    keys.map(|k| k.windows(2).all(|w| w[0] == w[1]))
+}
+
+/// The DEM ladders both cases share: the time-step fractions at the base grain `d0` and the
+/// grain diameters (seeds of each from `seeds_for`), then the skins at `d0` with the first
+/// seed, the base run (skin 0.2 d) first — the diameter rung's run where there is one.
+/// `run(knob, value, d, seed, dt fraction, skin)` runs (or loads) one of them.
+#[allow(clippy::type_complexity)]
+fn dem_ladders<V: Clone>(
+    d0: f64,
+    fractions: &[f64],
+    diameters: &[f64],
+    seeds: &[u64],
+    seeds_for: impl Fn(f64) -> Vec<u64>,
+    skins: &[f64],
+    mut run: impl FnMut(Knob, f64, f64, u64, Option<f64>, Option<f64>) -> anyhow::Result<Raw<V>>,
+) -> anyhow::Result<(Vec<Raw<V>>, Vec<Raw<V>>)> {
+    let mut raw = Vec::new();
+    for &f in fractions {
+        for &s in seeds {
+            raw.push(run(Knob::DtFraction, f, d0, s, Some(f), None)?);
+        }
+    }
+    for &d in diameters {
+        for s in seeds_for(d) {
+            raw.push(run(Knob::Diameter, d, d, s, None, None)?);
+        }
+    }
+    let s0 = seeds[0];
+    let base = raw
+        .iter()
+        .find(|r| r.knob == Knob::Diameter && rel_close(r.value, d0) && r.seed == Some(s0))
+        .cloned();
+    let mut base = match base {
+        Some(b) => b,
+        None => run(Knob::Skin, 0.2, d0, s0, None, None)?,
+    };
+    base.knob = Knob::Skin;
+    base.value = 0.2;
+    base.point.knob = Knob::Skin;
+    base.point.value = 0.2;
+    let mut skin_runs = vec![base];
+    for &k in skins {
+        skin_runs.push(run(Knob::Skin, k, d0, s0, None, Some(k))?);
+    }
+    Ok((raw, skin_runs))
+}
+
+/// The ladders of `knobs` and the skin's, summarised.
+fn ladders_of(knobs: &[Knob], points: &[Point], within: f64) -> Vec<Ladder> {
+    knobs
+        .iter()
+        .chain([Knob::Skin].iter())
+        .map(|&k| summarise(k, points, within))
+        .collect()
 }
 
 /// Runs (or loads) the Figure 3 ladders of `opts.size`; `cache_only` rebuilds from the cache.
@@ -1014,46 +1085,36 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
     let (dp, cp) = fig3::default_params(&b)?;
     let h_f = b.h_f;
     let t = l.time;
+    let cip_base = {
+        let text = fig3::cip_scene(&b, &l.base_size, t, &cp, false)?;
+        let path = fig3::root().join(&b.cip_scene);
+        let c = crate::cip_run::CipScene::parse(&text, &path)?
+            .build(&text, &path)?
+            .config;
+        (c.cfl, c.dt_max)
+    };
+    let base_cfl = cip_base.0;
     let mut r = Fig3Runner {
         b,
         l,
         base: base.clone(),
         dp,
         cp,
+        cip_base,
+        limits: BTreeMap::new(),
         opts,
         cache_only,
     };
-    let base_cfl = {
-        let text = fig3::cip_scene(&r.b, &l.base_size, t, &cp, false)?;
-        let path = fig3::root().join(&r.b.cip_scene);
-        crate::cip_run::CipScene::parse(&text, &path)?
-            .build(&text, &path)?
-            .config
-            .cfl
-    };
-    let mut raw: Vec<Fig3Raw> = Vec::new();
     let d0 = base.dem_diameter;
-    for &f in &l.dt_fractions {
-        for &s in &l.seeds {
-            let out = r.dem(d0, s, Some(f), None, opts.fresh)?;
-            raw.push(dem_raw(Knob::DtFraction, f, s, out, t));
-        }
-    }
-    for &d in &l.diameters {
-        for &s in &l.seeds {
-            let out = r.dem(d, s, None, None, opts.fresh)?;
-            raw.push(dem_raw(Knob::Diameter, d, s, out, t));
-        }
-    }
-    // Skins: the base run (default skin 0.2 d) and the others, same seed.
-    let s0 = l.seeds[0];
-    let skin_base = r.dem(d0, s0, None, None, opts.fresh)?;
-    let skin_base = dem_raw(Knob::Skin, 0.2, s0, skin_base, t);
-    let mut skin_runs = vec![skin_base];
-    for &k in &l.skins {
-        let out = r.dem(d0, s0, None, Some(k), opts.fresh)?;
-        skin_runs.push(dem_raw(Knob::Skin, k, s0, out, t));
-    }
+    let (mut raw, skin_runs) = dem_ladders(
+        d0,
+        &l.dt_fractions,
+        &l.diameters,
+        &l.seeds,
+        |_| l.seeds.clone(),
+        &l.skins,
+        |knob, value, d, s, f, k| Ok(dem_raw(knob, value, s, r.dem(d, s, f, k, opts.fresh)?, t)),
+    )?;
     for &dx in &l.cip_dx {
         let out = r.cip(dx, base_cfl)?;
         raw.push(cip_raw(Knob::CellSize, dx, out, t));
@@ -1062,29 +1123,18 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
         let out = r.cip(base.cip_dx, c)?;
         raw.push(cip_raw(Knob::Cfl, c, out, t));
     }
-    // References of the model errors: each method's finest run of its resolution ladder.
-    let cip_ref = finest_ref(&raw, Knob::CellSize, None);
-    let dem_ref = {
-        let finest = raw
-            .iter()
-            .filter(|x| x.knob == Knob::Diameter && x.prof.is_some())
-            .map(|x| x.value)
-            .fold(f64::INFINITY, f64::min);
-        let ps: Vec<_> = raw
-            .iter()
-            .filter(|x| x.knob == Knob::Diameter && x.value == finest)
-            .filter_map(|x| x.prof.clone())
-            .collect();
-        mean_profiles(&ps)
-    };
+    // References of the model errors: each method's finest run of its resolution ladder (the
+    // DEM's as the seed-mean profile).
+    let cip_ref = mean_profiles(&finest_of(&raw, Knob::CellSize, None));
+    let dem_ref = mean_profiles(&finest_of(&raw, Knob::Diameter, None));
     let score = |a: &(Profile, Profile), b: &(Profile, Profile)| {
         Errors::of_scores(&scores(&a.0, &b.0, &a.1, &b.1, h_f))
     };
     let mut points = Vec::new();
     for x in &raw {
         let mut p = x.point.clone();
-        if let Some(prof) = &x.prof {
-            p.disc = finest_ref(&raw, x.knob, x.seed).map(|rf| score(prof, &rf));
+        if let Some(prof) = &x.v {
+            p.disc = mean_profiles(&finest_of(&raw, x.knob, x.seed)).map(|rf| score(prof, &rf));
             let model_ref = match x.knob.method() {
                 Method::Dem => cip_ref.as_ref(),
                 Method::Cip => dem_ref.as_ref(),
@@ -1093,56 +1143,42 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
         }
         points.push(p);
     }
-    let skin_identical = if skin_runs.iter().all(|s| s.prof.is_some()) {
-        let p0 = skin_runs[0].prof.as_ref().map(|p| &p.0.h);
-        Some(
-            skin_runs
-                .iter()
-                .all(|s| s.prof.as_ref().map(|p| &p.0.h) == p0),
-        )
-    } else {
-        None
-    };
+    let skin_identical = all_same(&skin_runs, |p| p.0.h.clone());
     for x in &skin_runs {
         let mut p = x.point.clone();
-        if let (Some(prof), Some(cr)) = (&x.prof, &cip_ref) {
+        if let (Some(prof), Some(cr)) = (&x.v, &cip_ref) {
             p.model = Some(score(prof, cr));
         }
         points.push(p);
     }
-    let mut ladders: Vec<Ladder> = [Knob::DtFraction, Knob::Diameter, Knob::CellSize, Knob::Cfl]
-        .into_iter()
-        .map(|k| summarise(k, &points, l.recommend_within))
-        .collect();
-    ladders.push(summarise(Knob::Skin, &points, l.recommend_within));
+    let ladders = ladders_of(
+        &[Knob::DtFraction, Knob::Diameter, Knob::CellSize, Knob::Cfl],
+        &points,
+        l.recommend_within,
+    );
     // The check: a new packing at the recommended time step and at the finest.
-    let (check, no_check) = match check_plan(&ladders[0]) {
-        Err(why) => (None, Some(why)),
-        Ok((f, finest)) => {
-            let s = l.check_seed;
-            // Never from the cache: the check is a new run (it is still stored).
-            let rec = r.dem(d0, s, Some(f), None, !cache_only)?;
-            let fin = r.dem(d0, s, Some(finest), None, opts.fresh)?;
-            let rec = dem_raw(Knob::DtFraction, f, s, rec, t);
-            let fin = dem_raw(Knob::DtFraction, finest, s, fin, t);
-            let errs = match (&rec.prof, &fin.prof) {
-                (Some(a), Some(b)) => Some((
-                    score(a, b).primary,
-                    cip_ref.as_ref().map_or(f64::NAN, |c| score(a, c).primary),
-                )),
-                _ => None,
-            };
-            check_of(
-                "fig3",
+    let s = l.check_seed;
+    let (check, no_check) = check_run(
+        "fig3",
+        &ladders[0],
+        s,
+        l.recommend_within,
+        opts.fresh,
+        cache_only,
+        |f, fresh| {
+            Ok(dem_raw(
+                Knob::DtFraction,
                 f,
                 s,
-                l.recommend_within,
-                &rec.point,
-                &fin.point,
-                errs,
-            )
-        }
-    };
+                r.dem(d0, s, Some(f), None, fresh)?,
+                t,
+            ))
+        },
+        |a, b| {
+            let model = cip_ref.as_ref().map_or(f64::NAN, |c| score(a, c).primary);
+            (score(a, b).primary, model)
+        },
+    )?;
     let setup = vec![
         format!(
             "Base size `{}` of fig3.toml: DEM d = {} m, dt = {:e} s, skin 0.2 d, μ = {}, drag η = {} Pa·s (scaled ∝ d² on the diameter ladder), cohesion {} Pa; CIP Δx = {} m, CFL {base_cfl}, η₀ = {} Pa·s.",
@@ -1153,7 +1189,6 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
     .into_iter()
     .chain(l.notes.iter().cloned())
     .collect();
-    let missing = points.iter().filter(|p| p.missing).count();
     Ok(CaseReport {
         case: "fig3".into(),
         size: opts.size.clone(),
@@ -1163,7 +1198,6 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
         check,
         no_check,
         setup,
-        missing,
     })
 }
 
@@ -1176,6 +1210,8 @@ struct ColumnRunner<'a> {
     l: &'a ColumnLadders,
     base: column::SizeSpec,
     law: column::Law,
+    /// The hard time-step limit of each (grain diameter bits, seed).
+    limits: BTreeMap<(u64, u64), f64>,
     opts: &'a CostOptions,
     cache_only: bool,
 }
@@ -1222,9 +1258,12 @@ impl ColumnRunner<'_> {
             .unwrap_or("column")
             .to_string();
         if let Some(f) = fraction {
-            let path = column::root().join(&self.b.scene);
-            let built = Scene::parse(&run, &path)?.build::<3>(&run, &path)?;
-            set(&mut t, &["run", "dt"], (f * built.bounds.dt_limit).into())?;
+            let limit = limit_of(&mut self.limits, d, seed, || {
+                let path = column::root().join(&self.b.scene);
+                let built = Scene::parse(&run, &path)?.build::<3>(&run, &path)?;
+                Ok(built.bounds.dt_limit)
+            })?;
+            set(&mut t, &["run", "dt"], (f * limit).into())?;
             set(&mut t, &["name"], format!("{name}-dtf{f}").into())?;
         }
         if let Some(s) = skin {
@@ -1288,68 +1327,29 @@ impl ColumnRunner<'_> {
     }
 }
 
-struct ColRaw {
-    knob: Knob,
-    value: f64,
-    seed: u64,
-    d_h: Option<f64>,
-    spheres_hash: Option<u64>,
-    point: Point,
+/// What the column's errors are computed from: the final D_h and a hash of the final positions
+/// (the skin runs must agree bit for bit).
+type ColVal = (f64, u64);
+
+fn col_raw(knob: Knob, value: f64, seed: u64, out: ColOut) -> Raw<ColVal> {
+    raw_of(knob, value, Some(seed), out, |p, r| {
+        p.dt = r.dt;
+        p.size = r.particles;
+        p.steps = r.steps;
+        p.work = r.particles as f64 * r.steps as f64;
+        p.wall = r.wall_seconds;
+        let bytes: Vec<u8> = r
+            .spheres
+            .iter()
+            .flat_map(|s| s.iter().flat_map(|v| v.to_le_bytes()))
+            .collect();
+        Some((r.final_pile.d_h, cache::fnv1a(&bytes)))
+    })
 }
 
-fn col_raw(knob: Knob, value: f64, seed: u64, out: ColOut) -> ColRaw {
-    let mut point = point_of(
-        knob,
-        value,
-        Some(seed),
-        out.as_ref().map(|o| &o.1),
-        out.as_ref().is_some_and(|o| o.2),
-    );
-    let (mut d_h, mut hash) = (None, None);
-    if let Some((o, _, _)) = out {
-        match o {
-            Outcome::Done(r) => {
-                point.dt = r.dt;
-                point.size = r.particles;
-                point.steps = r.steps;
-                point.work = r.particles as f64 * r.steps as f64;
-                point.wall = r.wall_seconds;
-                d_h = Some(r.final_pile.d_h);
-                let bytes: Vec<u8> = r
-                    .spheres
-                    .iter()
-                    .flat_map(|s| s.iter().flat_map(|v| v.to_le_bytes()))
-                    .collect();
-                hash = Some(cache::fnv1a(&bytes));
-            }
-            Outcome::Failed(m) => point.failed = Some(m),
-        }
-    }
-    ColRaw {
-        knob,
-        value,
-        seed,
-        d_h,
-        spheres_hash: hash,
-        point,
-    }
-}
-
-fn col_finest(raw: &[ColRaw], knob: Knob, seed: u64) -> Option<f64> {
-    let finest = raw
-        .iter()
-        .filter(|r| r.knob == knob && r.d_h.is_some())
-        .map(|r| r.value)
-        .fold(f64::INFINITY, f64::min);
-    let rungs: Vec<&ColRaw> = raw
-        .iter()
-        .filter(|r| r.knob == knob && r.value == finest && r.d_h.is_some())
-        .collect();
-    if let Some(r) = rungs.iter().find(|r| r.seed == seed) {
-        return r.d_h;
-    }
-    let v: Vec<f64> = rungs.iter().filter_map(|r| r.d_h).collect();
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+/// The mean D_h of the runs `v`.
+fn mean_d(v: &[&ColVal]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().map(|x| x.0).sum::<f64>() / v.len() as f64)
 }
 
 /// Runs (or loads) the column ladders of `opts.size`; `cache_only` rebuilds from the cache.
@@ -1383,95 +1383,70 @@ pub fn column_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseR
         l,
         base: base.clone(),
         law,
+        limits: BTreeMap::new(),
         opts,
         cache_only,
     };
     let d0 = base.diameter;
-    let mut raw = Vec::new();
-    for &f in &l.dt_fractions {
-        for &s in &l.seeds {
-            let out = r.run(d0, s, Some(f), None, opts.fresh)?;
-            raw.push(col_raw(Knob::DtFraction, f, s, out));
-        }
-    }
-    for &d in &l.diameters {
-        let seeds = l
-            .diameter_seeds
+    let seeds_for = |d: f64| {
+        l.diameter_seeds
             .iter()
             .find(|(k, _)| k.parse::<f64>().is_ok_and(|x| rel_close(x, d)))
-            .map_or(l.seeds.clone(), |(_, v)| v.clone());
-        for &s in &seeds {
-            let out = r.run(d, s, None, None, opts.fresh)?;
-            raw.push(col_raw(Knob::Diameter, d, s, out));
-        }
-    }
-    let s0 = l.seeds[0];
-    let mut skin_runs = vec![col_raw(
-        Knob::Skin,
-        0.2,
-        s0,
-        r.run(d0, s0, None, None, opts.fresh)?,
-    )];
-    for &k in &l.skins {
-        let out = r.run(d0, s0, None, Some(k), opts.fresh)?;
-        skin_runs.push(col_raw(Knob::Skin, k, s0, out));
-    }
+            .map_or(l.seeds.clone(), |(_, v)| v.clone())
+    };
+    let (raw, skin_runs) = dem_ladders(
+        d0,
+        &l.dt_fractions,
+        &l.diameters,
+        &l.seeds,
+        seeds_for,
+        &l.skins,
+        |knob, value, d, s, f, k| Ok(col_raw(knob, value, s, r.run(d, s, f, k, opts.fresh)?)),
+    )?;
     let d_exp = exp.final_diameter;
     let mut points = Vec::new();
     for x in &raw {
         let mut p = x.point.clone();
-        if let Some(d) = x.d_h {
-            p.disc = col_finest(&raw, x.knob, x.seed).map(|rf| Errors::relative(d, rf));
+        if let Some(&(d, _)) = x.v.as_ref() {
+            p.disc = mean_d(&finest_of(&raw, x.knob, x.seed)).map(|rf| Errors::relative(d, rf));
             p.model = Some(Errors::relative(d, d_exp));
         }
         points.push(p);
     }
-    let skin_identical = if skin_runs.iter().all(|s| s.spheres_hash.is_some()) {
-        Some(
-            skin_runs
-                .iter()
-                .all(|s| s.spheres_hash == skin_runs[0].spheres_hash),
-        )
-    } else {
-        None
-    };
+    let skin_identical = all_same(&skin_runs, |v| v.1);
     for x in &skin_runs {
         let mut p = x.point.clone();
-        p.model = x.d_h.map(|d| Errors::relative(d, d_exp));
+        p.model = x.v.map(|(d, _)| Errors::relative(d, d_exp));
         points.push(p);
     }
-    let mut ladders: Vec<Ladder> = [Knob::DtFraction, Knob::Diameter]
-        .into_iter()
-        .map(|k| summarise(k, &points, l.recommend_within))
-        .collect();
-    ladders.push(summarise(Knob::Skin, &points, l.recommend_within));
-    let (check, no_check) = match check_plan(&ladders[0]) {
-        Err(why) => (None, Some(why)),
-        Ok((f, finest)) => {
-            let s = l.check_seed;
-            // Never from the cache: the check is a new run (it is still stored).
-            let rec = r.run(d0, s, Some(f), None, !cache_only)?;
-            let fin = r.run(d0, s, Some(finest), None, opts.fresh)?;
-            let rec = col_raw(Knob::DtFraction, f, s, rec);
-            let fin = col_raw(Knob::DtFraction, finest, s, fin);
-            let errs = match (rec.d_h, fin.d_h) {
-                (Some(a), Some(b)) => Some((
-                    Errors::relative(a, b).primary,
-                    Errors::relative(a, d_exp).primary,
-                )),
-                _ => None,
-            };
-            check_of(
-                "column",
+    let ladders = ladders_of(
+        &[Knob::DtFraction, Knob::Diameter],
+        &points,
+        l.recommend_within,
+    );
+    let s = l.check_seed;
+    let (check, no_check) = check_run(
+        "column",
+        &ladders[0],
+        s,
+        l.recommend_within,
+        opts.fresh,
+        cache_only,
+        |f, fresh| {
+            Ok(col_raw(
+                Knob::DtFraction,
                 f,
                 s,
-                l.recommend_within,
-                &rec.point,
-                &fin.point,
-                errs,
+                r.run(d0, s, Some(f), None, fresh)?,
+            ))
+        },
+        |a, b| {
+            (
+                Errors::relative(a.0, b.0).primary,
+                Errors::relative(a.0, d_exp).primary,
             )
-        }
-    };
+        },
+    )?;
     let setup = vec![
         format!(
             "Base size `{}` of column.toml: d = {} mm, dt = {:e} s, skin 0.2 d; set `{}` ({}); tube R₀ = {} cm, h₀ = {} cm; runs end at rest (SPEC §2) or at {} s.",
@@ -1485,7 +1460,6 @@ pub fn column_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseR
     .into_iter()
     .chain(l.notes.iter().cloned())
     .collect();
-    let missing = points.iter().filter(|p| p.missing).count();
     Ok(CaseReport {
         case: "column".into(),
         size: opts.size.clone(),
@@ -1495,7 +1469,6 @@ pub fn column_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseR
         check,
         no_check,
         setup,
-        missing,
     })
 }
 
@@ -1623,12 +1596,14 @@ fn case_section(md: &mut String, r: &CaseReport, title: &str, dir: &Path) -> any
         "model error: against the experiment's final diameter"
     };
     let _ = writeln!(md, "- {model_ref}.");
-    if r.missing > 0 {
+    if r.missing() > 0 {
         let _ = writeln!(
             md,
             "- **{} runs are not in the cache** (this section was rebuilt from the cache): run \
              `harness cost {} --size {}`.",
-            r.missing, r.case, r.size
+            r.missing(),
+            r.case,
+            r.size
         );
     }
     let fig = format!("cost_{}.png", r.case);

@@ -12,31 +12,16 @@
 
 mod common;
 
-use harness::cost::{self, CostOptions, Knob};
+use harness::cost::{self, Knob};
 
 #[test]
 fn ci_grain_ladder_converges_beyond_the_seed_spread() {
-    let dir = common::scratch_dir("cost-column");
-    std::env::set_var("GEOFLOW_CACHE", dir.join("cache"));
-    let opts = CostOptions {
-        size: "ci".into(),
-        report_dir: dir.join("reports"),
-        progress: false,
-        fresh: false,
-        rerun_loaded: false,
-    };
+    let (dir, opts) = common::cost_ci("cost-column");
     let r = cost::run("column", &opts).unwrap();
     assert!(r.points.iter().all(|p| p.failed.is_none() && !p.missing));
     let d = r.ladders.iter().find(|l| l.knob == Knob::Diameter).unwrap();
     assert_eq!(d.rungs.len(), 3);
-    assert!(d.rungs.iter().all(|g| g.runs >= 3));
-    let (c, m) = (&d.rungs[0], &d.rungs[1]);
-    assert!(
-        c.disc.0 - m.disc.0 > c.disc.1 + m.disc.1,
-        "grain-size error must fall beyond the seed spread: {:?} → {:?}",
-        c.disc,
-        m.disc
-    );
+    common::assert_falls_beyond_spread(d);
     assert_eq!(r.skin_identical, Some(true));
     let check = r.check.as_ref().expect("a check run");
     assert!(check.passed, "{check:?}");

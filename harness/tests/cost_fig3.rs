@@ -14,7 +14,7 @@
 
 mod common;
 
-use harness::cost::{self, CostOptions, Knob};
+use harness::cost::{self, Knob};
 
 fn ladder(r: &cost::CaseReport, k: Knob) -> &cost::Ladder {
     r.ladders.iter().find(|l| l.knob == k).unwrap()
@@ -22,15 +22,7 @@ fn ladder(r: &cost::CaseReport, k: Knob) -> &cost::Ladder {
 
 #[test]
 fn ci_ladders_converge_and_the_recommendation_holds_for_a_new_seed() {
-    let dir = common::scratch_dir("cost-fig3");
-    std::env::set_var("GEOFLOW_CACHE", dir.join("cache"));
-    let opts = CostOptions {
-        size: "ci".into(),
-        report_dir: dir.join("reports"),
-        progress: false,
-        fresh: false,
-        rerun_loaded: false,
-    };
+    let (dir, opts) = common::cost_ci("cost-fig3");
     let r = cost::run("fig3", &opts).unwrap();
     assert!(
         r.points.iter().all(|p| p.failed.is_none() && !p.missing),
@@ -42,14 +34,7 @@ fn ci_ladders_converge_and_the_recommendation_holds_for_a_new_seed() {
     );
     let d = ladder(&r, Knob::Diameter);
     assert_eq!(d.rungs.len(), 3);
-    assert!(d.rungs.iter().all(|g| g.runs >= 3), "3 seeds per DEM rung");
-    let (c, m) = (&d.rungs[0], &d.rungs[1]);
-    assert!(
-        c.disc.0 - m.disc.0 > c.disc.1 + m.disc.1,
-        "grain-size error must fall beyond the seed spread: {:?} → {:?}",
-        c.disc,
-        m.disc
-    );
+    common::assert_falls_beyond_spread(d);
     let dt = ladder(&r, Knob::DtFraction);
     assert!(dt.rungs.iter().all(|g| g.runs >= 3));
     assert!(

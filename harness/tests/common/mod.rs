@@ -156,3 +156,32 @@ pub fn import(path: &Path) -> (vtkio::Vtk, Vec<u8>) {
         .unwrap_or_else(|e| panic!("vtkio failed to read {}: {e}", path.display()));
     (vtk, raw.to_vec())
 }
+
+/// A scratch folder with its own cache (`GEOFLOW_CACHE`) and the options of
+/// `harness cost --size ci` writing its report there.
+pub fn cost_ci(tag: &str) -> (PathBuf, harness::cost::CostOptions) {
+    let dir = scratch_dir(tag);
+    std::env::set_var("GEOFLOW_CACHE", dir.join("cache"));
+    let opts = harness::cost::CostOptions {
+        size: "ci".into(),
+        report_dir: dir.join("reports"),
+        progress: false,
+        fresh: false,
+        rerun_loaded: false,
+    };
+    (dir, opts)
+}
+
+/// The discretisation error of a DEM ladder falls from its coarsest rung to the next by more
+/// than the two rungs' seed spreads together (issue 7's criterion for the `ci` ladders).
+pub fn assert_falls_beyond_spread(l: &harness::cost::Ladder) {
+    assert!(l.rungs.iter().all(|g| g.runs >= 3), "3 seeds per DEM rung");
+    let (c, m) = (&l.rungs[0], &l.rungs[1]);
+    assert!(
+        c.disc.0 - m.disc.0 > c.disc.1 + m.disc.1,
+        "{:?}: the error must fall beyond the seed spread: {:?} → {:?}",
+        l.knob,
+        c.disc,
+        m.disc
+    );
+}
