@@ -661,40 +661,9 @@ pub fn run_dem_with(
     frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
     adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
 ) -> anyhow::Result<DemRun> {
-    run_dem_law(
-        b,
-        size,
-        until,
-        p,
-        NormalModel::Hertz,
-        no_gravity,
-        fresh_histories,
-        progress,
-        frames_at,
-        frame,
-        adjust,
-    )
-}
-
-/// [`run_dem_with`] under the normal law `law` ([`dem_scenes_law`]).
-#[allow(clippy::too_many_arguments)]
-pub fn run_dem_law(
-    b: &Benchmark,
-    size: &str,
-    until: f64,
-    p: &DemParams,
-    law: NormalModel,
-    no_gravity: bool,
-    fresh_histories: bool,
-    progress: bool,
-    frames_at: &[f64],
-    frame: &mut dyn FnMut(&Simulation<2>) -> anyhow::Result<()>,
-    adjust: &dyn Fn(&mut dem_core::SimConfig<2>),
-) -> anyhow::Result<DemRun> {
-    let sc = dem_scenes_law(b, size, until, p, law)?;
     run_dem_scenes(
         b,
-        &sc,
+        &dem_scenes(b, size, until, p)?,
         until,
         p,
         no_gravity,
@@ -706,7 +675,7 @@ pub fn run_dem_law(
     )
 }
 
-/// [`run_dem_law`] from the scene texts `sc` (derived by [`dem_scenes_law`] and possibly
+/// [`run_dem_with`] from the scene texts `sc` (derived by [`dem_scenes_law`] and possibly
 /// changed further: `harness cost` varies the seed, the time step and the skin this way).
 #[allow(clippy::too_many_arguments)]
 pub fn run_dem_scenes(
@@ -905,12 +874,11 @@ pub fn run(opts: &Fig3Options) -> anyhow::Result<Fig3Result> {
     let mut pvd = vtk::Pvd::default();
     let mut dem_parts: Vec<Vec<[f64; 3]>> = Vec::new();
     let mut k = 0usize;
-    let dem = run_dem_law(
+    let dem = run_dem_scenes(
         &b,
-        &opts.size,
+        &dem_scenes_law(&b, &opts.size, opts.until, &dp, law)?,
         opts.until,
         &dp,
-        law,
         opts.no_gravity,
         false,
         opts.progress,
