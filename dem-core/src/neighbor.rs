@@ -6,6 +6,8 @@
 //!   adjacent cells. If the particles spread so far that a dense grid would need more than
 //!   [`MAX_CELLS_PER_PARTICLE`] cells per particle, the cells are enlarged (correct, only slower).
 //! - At each build the particles are re-sorted by (cell, id) for memory locality.
+//! - Pairs are grouped by owner, the one of the two that comes first in the arrays (the force
+//!   schedule, [`crate::schedule`], computes a pair with its owner's block).
 //! - Each pair is stored once, oriented by id (`id[pi] < id[pj]`), and carries its tangential
 //!   history and, with a rolling model that has one (EPSD2), its rolling history; histories
 //!   survive rebuilds and re-sorts (looked up by the id pair). Without such a model the rolling
@@ -32,7 +34,8 @@ pub const J_ROLE: u32 = 1 << 31;
 pub struct NeighborList<const D: usize> {
     /// Skin distance (m).
     pub skin: f64,
-    /// Index of each pair's first particle (the lower id).
+    /// Index of each pair's first particle (the lower id). Pairs are ordered by owner
+    /// ([`NeighborList::owner`]).
     pub pi: Vec<u32>,
     /// Index of each pair's second particle.
     pub pj: Vec<u32>,
@@ -46,12 +49,17 @@ pub struct NeighborList<const D: usize> {
     pub offsets: Vec<u32>,
     /// Pair index, with [`J_ROLE`] set where the particle is the pair's j.
     pub entries: Vec<u32>,
+    /// Largest index distance |i − j| of a pair, once measured (derived, not saved:
+    /// [`NeighborList::prepare_schedule`] measures it).
+    #[serde(skip)]
+    pub span: Option<usize>,
     /// Positions at the last build.
     pub x_build: Vec<Vect<D>>,
     /// Number of builds so far.
     pub builds: u64,
-    /// Wall seconds spent in the rebuild checks and rebuilds so far (a cost measurement for
-    /// `harness bench`; not part of the state: not saved, not compared).
+    /// Wall seconds spent in rebuilds so far (a cost measurement for `harness bench`; not part
+    /// of the state: not saved, not compared). The step's rebuild check is done in its first
+    /// integration pass and not counted here.
     #[serde(skip)]
     pub search_seconds: f64,
 }
@@ -149,7 +157,7 @@ impl<const D: usize> NeighborList<D> {
                 grid.for_neighbor_cells(cells[a], |c| {
                     for b in cell_start[c]..cell_start[c + 1] {
                         let b = b as usize;
-                        if id[b] <= id[a] {
+                        if b <= a {
                             continue;
                         }
                         let cut = r[a] + r[b] + skin;
@@ -166,10 +174,16 @@ impl<const D: usize> NeighborList<D> {
         self.pj.clear();
         self.pi.reserve(n_pairs);
         self.pj.reserve(n_pairs);
+        // Grouped by owner a (the first of the two in the arrays), oriented by id.
         for (a, list) in per_particle.iter().enumerate() {
             for &b in list {
-                self.pi.push(a as u32);
-                self.pj.push(b);
+                let (i, j) = if id[a] < id[b as usize] {
+                    (a as u32, b)
+                } else {
+                    (b, a as u32)
+                };
+                self.pi.push(i);
+                self.pj.push(j);
             }
         }
         // 4. Histories back by id pair.
@@ -237,8 +251,51 @@ impl<const D: usize> NeighborList<D> {
             .for_each(|seg| seg.sort_unstable_by_key(|&e| partner(e)));
         self.offsets = offsets;
         self.entries = entries;
+        self.span = None;
         self.x_build = p.x.clone();
         self.builds += 1;
+    }
+
+    /// The owner of pair k: whichever of its particles comes first in the particle arrays. The
+    /// force schedule ([`crate::schedule`]) computes a pair with its owner's block.
+    #[inline]
+    pub fn owner(&self, k: usize) -> usize {
+        self.pi[k].min(self.pj[k]) as usize
+    }
+
+    /// Makes the pairs ordered by owner (lists saved by older versions were ordered by their
+    /// first particle; the order of the pairs changes no result) and returns the span, the
+    /// largest |i − j| of a pair. Measured once per list.
+    pub fn prepare_schedule(&mut self) -> usize {
+        if let Some(s) = self.span {
+            return s;
+        }
+        let np = self.pi.len();
+        if !(1..np).all(|k| self.owner(k - 1) <= self.owner(k)) {
+            let mut perm: Vec<u32> = (0..np as u32).collect();
+            perm.sort_by_key(|&k| self.owner(k as usize)); // stable
+            let pick = |v: &[u32]| -> Vec<u32> { perm.iter().map(|&k| v[k as usize]).collect() };
+            let (pi, pj) = (pick(&self.pi), pick(&self.pj));
+            self.hist = perm.iter().map(|&k| self.hist[k as usize]).collect();
+            if self.rhist.len() == np {
+                self.rhist = perm.iter().map(|&k| self.rhist[k as usize]).collect();
+            }
+            let mut new_of = vec![0u32; np];
+            for (q, &k) in perm.iter().enumerate() {
+                new_of[k as usize] = q as u32;
+            }
+            for e in &mut self.entries {
+                *e = new_of[(*e & !J_ROLE) as usize] | (*e & J_ROLE);
+            }
+            self.pi = pi;
+            self.pj = pj;
+        }
+        let span = (0..np)
+            .map(|k| self.pi[k].abs_diff(self.pj[k]) as usize)
+            .max()
+            .unwrap_or(0);
+        self.span = Some(span);
+        span
     }
 }
 

@@ -2,13 +2,15 @@
 //! the scene selected.
 //!
 //! One step (LAMMPS `run` with `fix nve/sphere`, then the force fixes in order):
-//! 1. initial integrate: v += ½Δt F/m, x += Δt v, ω += ½Δt T/I     (`initial_integrate`)
+//! 1. initial integrate: v += ½Δt F/m, x += Δt v, ω += ½Δt T/I, and the neighbour check
+//!    (`initial_integrate`)
 //! 2. t += Δt; walls removed at this time give up their contacts' elastic energy
-//! 3. neighbour check; rebuild + re-sort when a particle moved more than skin/2 ([`crate::neighbor`])
-//! 4. pair pass (parallel over pairs, each pair once): geometry → normal law (+ damping slot) →
-//!    history → Coulomb → cohesion → rolling; per-pair force on i, n × F_t and the rolling torque
-//! 5. particle pass (parallel over particles): gather the pair forces in partner-id order, walls
-//!    (in wall order), then gravity, then drag — only the effects the scene selected are compiled in
+//! 3. rebuild + re-sort when a particle moved more than skin/2 ([`crate::neighbor`])
+//! 4. pair kernel (each pair once): geometry → normal law (+ damping slot) → history → Coulomb →
+//!    cohesion → rolling; per-pair force on i, n × F_t and the rolling torque
+//! 5. particle kernel: sum the pair forces in partner-id order, walls (in wall order), then
+//!    gravity, then drag — only the effects the scene selected are compiled in. Steps 4 and 5 run
+//!    interleaved in cache-sized blocks over one particle range per task ([`crate::schedule`])
 //! 6. final integrate: v += ½Δt F/m, ω += ½Δt T/I
 //! 7. every `check_every` steps: non-finite check
 //!
@@ -33,6 +35,7 @@ use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
 use crate::neighbor::{NeighborList, J_ROLE};
 use crate::particles::{Particles, INERTIA_FACTOR};
+use crate::schedule::{self, Plan, Split, BLOCK};
 use crate::vector::{assert_dim, Vect};
 use crate::walls::{Wall, WallShape};
 use crate::{contact, DemError};
@@ -125,6 +128,8 @@ struct Scratch<const D: usize> {
     pair_roll: Vec<Vector3<f64>>,
     /// Power taken by the rolling torques, per particle.
     part_roll: Vec<f64>,
+    /// The split of the evaluation into tasks (reused storage).
+    plan: Plan,
 }
 
 /// A DEM simulation in D dimensions.
@@ -351,13 +356,13 @@ impl<const D: usize> Simulation<D> {
         }
         let dt = self.config.dt;
         for _ in 0..n {
-            self.initial_integrate();
+            let moved = self.initial_integrate();
             let t_old = self.time;
             self.step += 1;
             self.time += dt;
             self.account_removed_walls(t_old);
             let search = std::time::Instant::now();
-            if self.neighbors.needs_rebuild(&self.particles.x) {
+            if moved {
                 // The cell grid needs a finite bounding box: a state that blew up since the
                 // last check is reported here rather than binned.
                 self.check_binnable()?;
@@ -385,22 +390,35 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Velocity Verlet first half (LAMMPS `FixNVESphere::initial_integrate`).
-    fn initial_integrate(&mut self) {
+    ///
+    /// Returns whether a particle moved more than half the skin since the last list build (the
+    /// neighbour check, [`NeighborList::needs_rebuild`], done in the same pass over x), or the
+    /// list needs a build for another reason.
+    fn initial_integrate(&mut self) -> bool {
         let dt = self.config.dt;
         let dtf = 0.5 * dt;
+        let nl = &self.neighbors;
         let p = &mut self.particles;
-        p.x.par_iter_mut()
-            .zip(p.v.par_iter_mut())
-            .zip(p.omega.par_iter_mut())
-            .zip(p.f.par_iter())
-            .zip(p.torque.par_iter())
-            .zip(p.mass.par_iter().zip(p.radius.par_iter()))
-            .with_min_len(MIN_LEN)
-            .for_each(|(((((x, v), w), f), t), (&m, &r))| {
-                *v += f * (dtf / m);
-                *x += *v * dt;
-                *w += t * (dtf / (INERTIA_FACTOR * r * r * m));
-            });
+        let check = nl.x_build.len() == p.len() && nl.builds > 0;
+        let lim = 0.25 * nl.skin * nl.skin;
+        let xb: &[Vect<D>] = if check { &nl.x_build } else { &[] };
+        let moved =
+            p.x.par_iter_mut()
+                .zip(p.v.par_iter_mut())
+                .zip(p.omega.par_iter_mut())
+                .zip(p.f.par_iter())
+                .zip(p.torque.par_iter())
+                .zip(p.mass.par_iter().zip(p.radius.par_iter()))
+                .enumerate()
+                .with_min_len(MIN_LEN)
+                .map(|(a, (((((x, v), w), f), t), (&m, &r)))| {
+                    *v += f * (dtf / m);
+                    *x += *v * dt;
+                    *w += t * (dtf / (INERTIA_FACTOR * r * r * m));
+                    check && (*x - xb[a]).norm_squared() > lim
+                })
+                .reduce(|| false, |a, b| a || b);
+        moved || !check
     }
 
     /// Velocity Verlet second half (LAMMPS `FixNVESphere::final_integrate`).
@@ -433,11 +451,12 @@ impl<const D: usize> Simulation<D> {
 
     /// Force and torque on every particle; `update` = a real step (history and work updated).
     ///
-    /// Each pass is one kernel closure driven by one of three iterator chains, chosen by the
-    /// rolling slot's consts: no rolling (the kernel gets dummies for the rolling storage, which
-    /// it never touches), rolling without history (the per-pair torque is stored), rolling with
-    /// history (also the pair and wall rolling histories). The arithmetic of the forces does not
-    /// depend on the chain.
+    /// Two kernels: the pair kernel (every pair once: its force on i, n × F_t and the rolling
+    /// torque into the pair's [`PairOut`]) and the particle kernel (sums a particle's pairs in
+    /// partner-id order, then its walls, gravity and drag, and books the powers). They run
+    /// interleaved in cache-sized blocks over contiguous particle ranges, one per task
+    /// ([`crate::schedule`]); a particle is summed once all its pairs are done. Storage the
+    /// selected slots do not use (rolling torques and histories) is empty and never touched.
     fn compute_forces<
         C: Cohesion,
         R: Rolling,
@@ -450,30 +469,11 @@ impl<const D: usize> Simulation<D> {
         slots: Slots<C, R, Dm, N>,
         update: bool,
     ) {
-        self.pair_pass(slots, update);
-        self.particle_pass::<C, R, Dm, N, G, DR>(slots, update);
-    }
-
-    /// The pair pass: every pair once. Generic over the contact slots only, so it is compiled
-    /// once per contact law, not once more per gravity/drag flag.
-    fn pair_pass<C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
-        &mut self,
-        slots: Slots<C, R, Dm, N>,
-        update: bool,
-    ) {
         let np = self.neighbors.pi.len();
         let n = self.particles.len();
         let dt = self.config.dt;
         let cp = self.config.contact;
         let stride = self.walls.len().max(1);
-        let s = &mut self.scratch;
-        s.pair.resize(np, PairOut::ZERO);
-        s.touch.resize(np, 0);
-        s.part_power.resize(n, [0.0; 5]);
-        if R::ACTIVE {
-            s.pair_roll.resize(np, Vector3::zeros());
-            s.part_roll.resize(n, 0.0);
-        }
         if R::HISTORY {
             // A state built without this model (e.g. a cache) gets fresh rolling histories.
             if self.neighbors.rhist.len() != np {
@@ -483,9 +483,40 @@ impl<const D: usize> Simulation<D> {
                 self.wall_rhist = vec![Vector3::zeros(); n * stride];
             }
         }
-        let p = &self.particles;
+        let span = self.neighbors.prepare_schedule();
+        let s = &mut self.scratch;
+        s.pair.resize(np, PairOut::ZERO);
+        s.touch.resize(np, 0);
+        s.part_power.resize(n, [0.0; 5]);
+        if R::ACTIVE {
+            s.pair_roll.resize(np, Vector3::zeros());
+            s.part_roll.resize(n, 0.0);
+        }
+        let tasks = if np < 2 * MIN_LEN {
+            1
+        } else {
+            rayon::current_num_threads().clamp(1, np / MIN_LEN)
+        };
         let nl = &mut self.neighbors;
-        // Pair pass: every pair once.
+        let owner = |k: usize| nl.pi[k].min(nl.pj[k]) as usize;
+        s.plan.build(owner, np, n, tasks, span);
+        let plan = &s.plan;
+        let Particles {
+            x,
+            v,
+            omega,
+            f,
+            torque,
+            radius,
+            mass,
+            ..
+        } = &mut self.particles;
+        let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
+        let walls = &self.walls;
+        let t = self.time;
+        let gravity = self.config.gravity;
+        let drag = self.config.drag;
+        let (pi, pj) = (&nl.pi, &nl.pj);
         let pair_kernel = |out: &mut PairOut<D>,
                            touch: &mut u8,
                            roll: &mut Vector3<f64>,
@@ -493,18 +524,9 @@ impl<const D: usize> Simulation<D> {
                            rh: &mut Vector3<f64>,
                            i: usize,
                            j: usize| {
-            let (ri, rj) = (p.radius[i], p.radius[j]);
+            let (ri, rj) = (radius[i], radius[j]);
             match Geometry::pair(
-                &p.x[i],
-                &p.x[j],
-                &p.v[i],
-                &p.v[j],
-                &p.omega[i],
-                &p.omega[j],
-                ri,
-                rj,
-                p.mass[i],
-                p.mass[j],
+                &x[i], &x[j], &v[i], &v[j], &omega[i], &omega[j], ri, rj, mass[i], mass[j],
             ) {
                 None => {
                     *h = Vect::<D>::zeros();
@@ -520,7 +542,7 @@ impl<const D: usize> Simulation<D> {
                         &slots,
                         &g,
                         || pair_area(g.r, ri, rj),
-                        || p.omega[i] - p.omega[j],
+                        || omega[i] - omega[j],
                         h,
                         rh,
                         dt,
@@ -539,72 +561,9 @@ impl<const D: usize> Simulation<D> {
                 }
             }
         };
-        let pairs = s
-            .pair
-            .par_iter_mut()
-            .zip(s.touch.par_iter_mut())
-            .zip(nl.hist.par_iter_mut())
-            .zip(nl.pi.par_iter().zip(nl.pj.par_iter()));
-        if !R::ACTIVE {
-            pairs
-                .with_min_len(MIN_LEN)
-                .for_each(|(((out, t), h), (&i, &j))| {
-                    let (mut roll, mut rh) = (Vector3::zeros(), Vector3::zeros());
-                    pair_kernel(out, t, &mut roll, h, &mut rh, i as usize, j as usize);
-                });
-        } else if !R::HISTORY {
-            pairs
-                .zip(s.pair_roll.par_iter_mut())
-                .with_min_len(MIN_LEN)
-                .for_each(|((((out, t), h), (&i, &j)), roll)| {
-                    let mut rh = Vector3::zeros();
-                    pair_kernel(out, t, roll, h, &mut rh, i as usize, j as usize);
-                });
-        } else {
-            pairs
-                .zip(s.pair_roll.par_iter_mut())
-                .zip(nl.rhist.par_iter_mut())
-                .with_min_len(MIN_LEN)
-                .for_each(|(((((out, t), h), (&i, &j)), roll), rh)| {
-                    pair_kernel(out, t, roll, h, rh, i as usize, j as usize);
-                });
-        }
-    }
-
-    /// The particle pass: gather in partner-id order, then walls, gravity, drag; books the works.
-    fn particle_pass<
-        C: Cohesion,
-        R: Rolling,
-        Dm: Damping,
-        N: NormalLaw,
-        const G: bool,
-        const DR: bool,
-    >(
-        &mut self,
-        slots: Slots<C, R, Dm, N>,
-        update: bool,
-    ) {
-        let dt = self.config.dt;
-        let cp = self.config.contact;
-        let stride = self.walls.len().max(1);
-        let s = &mut self.scratch;
-        let nl = &self.neighbors;
-        let walls = &self.walls;
-        let t = self.time;
-        let gravity = self.config.gravity;
-        let drag = self.config.drag;
-        let pairs = &s.pair;
-        let touch = &s.touch;
-        let pair_roll = &s.pair_roll;
-        let (offsets, entries) = (&nl.offsets, &nl.entries);
-        let p = &mut self.particles;
-        let (x, v, omega, radius, mass) = (&p.x, &p.v, &p.omega, &p.radius, &p.mass);
         let gather = GatherIn {
-            entries,
-            offsets,
-            pairs,
-            touch,
-            pair_roll,
+            entries: &nl.entries,
+            offsets: &nl.offsets,
             walls,
             t,
             dt,
@@ -616,89 +575,147 @@ impl<const D: usize> Simulation<D> {
             mass,
             update,
         };
-        let part_kernel = |a: usize,
-                           f_out: &mut Vect<D>,
-                           t_out: &mut Vector3<f64>,
-                           wh: &mut [Vect<D>],
-                           whr: &mut [Vector3<f64>],
-                           pp: &mut [f64; 5],
-                           proll: &mut f64| {
-            let ContactSum {
-                mut f,
-                mut torque,
-                troll,
-                fd,
-                ft,
-                fc,
-                wall_in,
-            } = contact_sum(&gather, &slots, a, wh, whr);
-            let r = radius[a];
-            let mut f_drag = Vect::<D>::zeros();
-            if G {
-                if let Some(gr) = &gravity {
-                    f += gr.force(mass[a]);
-                }
-            }
-            if DR {
-                if let Some(dr) = &drag {
-                    f_drag = dr.force(r, &v[a]);
-                    f += f_drag;
-                }
-            }
-            let torque_t = torque;
-            if R::ACTIVE {
-                torque += troll;
-            }
-            *f_out = f;
-            *t_out = torque;
-            if update {
-                // Powers at the full-step velocity v_n = v_{n-1/2} + ½Δt F_n/m: with it the
-                // booked work telescopes exactly with velocity Verlet's kinetic energy.
-                let dtf = 0.5 * dt;
-                let m = mass[a];
-                let v_full = v[a] + f * (dtf / m);
-                let w_full = omega[a] + torque * (dtf / (INERTIA_FACTOR * r * r * m));
-                *pp = [
-                    -fd.dot(&v_full),
-                    -(ft.dot(&v_full) + torque_t.dot(&w_full)),
-                    -fc.dot(&v_full),
-                    -f_drag.dot(&v_full),
+        let part_kernel =
+            |a: usize, view: &PairsView<'_, D>, out: &mut PartsMut<'_, D>, q: usize| {
+                let wh = &mut out.wh[q * stride..(q + 1) * stride];
+                let whr: &mut [Vector3<f64>] = if R::HISTORY {
+                    &mut out.whr[q * stride..(q + 1) * stride]
+                } else {
+                    &mut []
+                };
+                let ContactSum {
+                    mut f,
+                    mut torque,
+                    troll,
+                    fd,
+                    ft,
+                    fc,
                     wall_in,
-                ];
+                } = contact_sum(&gather, view, &slots, a, wh, whr);
+                let r = radius[a];
+                let mut f_drag = Vect::<D>::zeros();
+                if G {
+                    if let Some(gr) = &gravity {
+                        f += gr.force(mass[a]);
+                    }
+                }
+                if DR {
+                    if let Some(dr) = &drag {
+                        f_drag = dr.force(r, &v[a]);
+                        f += f_drag;
+                    }
+                }
+                let torque_t = torque;
                 if R::ACTIVE {
-                    *proll = -troll.dot(&w_full);
+                    torque += troll;
+                }
+                out.f[q] = f;
+                out.torque[q] = torque;
+                if update {
+                    // Powers at the full-step velocity v_n = v_{n-1/2} + ½Δt F_n/m: with it the
+                    // booked work telescopes exactly with velocity Verlet's kinetic energy.
+                    let dtf = 0.5 * dt;
+                    let m = mass[a];
+                    let v_full = v[a] + f * (dtf / m);
+                    let w_full = omega[a] + torque * (dtf / (INERTIA_FACTOR * r * r * m));
+                    out.pp[q] = [
+                        -fd.dot(&v_full),
+                        -(ft.dot(&v_full) + torque_t.dot(&w_full)),
+                        -fc.dot(&v_full),
+                        -f_drag.dot(&v_full),
+                        wall_in,
+                    ];
+                    if R::ACTIVE {
+                        out.proll[q] = -troll.dot(&w_full);
+                    }
+                }
+            };
+        // Phase 1: each range walks its particles block by block: the pairs the block owns, then
+        // the block's interior particles, whose pairs are all done.
+        let walk = |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>| {
+            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+            let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
+            let (lo, hi) = plan.interior[task];
+            let (mut e, mut k, mut g) = (a0, k0, lo);
+            let (mut no_roll, mut no_rh) = (Vector3::zeros(), Vector3::zeros());
+            while e < a1 {
+                let e2 = (e + BLOCK).min(a1);
+                let k2 = Plan::first_owned(owner, k, k1, e2);
+                for kk in k..k2 {
+                    let q = kk - k0;
+                    let roll = if R::ACTIVE {
+                        &mut pm.roll[q]
+                    } else {
+                        &mut no_roll
+                    };
+                    let rh = if R::HISTORY {
+                        &mut pm.rhist[q]
+                    } else {
+                        &mut no_rh
+                    };
+                    pair_kernel(
+                        &mut pm.out[q],
+                        &mut pm.touch[q],
+                        roll,
+                        &mut pm.hist[q],
+                        rh,
+                        pi[kk] as usize,
+                        pj[kk] as usize,
+                    );
+                }
+                k = k2;
+                e = e2;
+                let ready = e.min(hi);
+                if g < ready {
+                    let view = PairsView {
+                        out: pm.out,
+                        touch: pm.touch,
+                        roll: pm.roll,
+                        base: k0,
+                    };
+                    while g < ready {
+                        part_kernel(g, &view, &mut po, g - a0);
+                        g += 1;
+                    }
                 }
             }
         };
-        let parts =
-            p.f.par_iter_mut()
-                .zip(p.torque.par_iter_mut())
-                .zip(self.wall_hist.par_chunks_mut(stride))
-                .zip(s.part_power.par_iter_mut())
-                .enumerate();
-        if !R::ACTIVE {
-            parts
-                .with_min_len(MIN_LEN)
-                .for_each(|(a, (((f_out, t_out), wh), pp))| {
-                    let mut proll = 0.0;
-                    part_kernel(a, f_out, t_out, wh, &mut [], pp, &mut proll);
-                });
-        } else if !R::HISTORY {
-            parts
-                .zip(s.part_roll.par_iter_mut())
-                .with_min_len(MIN_LEN)
-                .for_each(|((a, (((f_out, t_out), wh), pp)), proll)| {
-                    part_kernel(a, f_out, t_out, wh, &mut [], pp, proll);
-                });
-        } else {
-            parts
-                .zip(s.part_roll.par_iter_mut())
-                .zip(self.wall_rhist.par_chunks_mut(stride))
-                .with_min_len(MIN_LEN)
-                .for_each(|(((a, (((f_out, t_out), wh), pp)), proll), whr)| {
-                    part_kernel(a, f_out, t_out, wh, whr, pp, proll);
-                });
-        }
+        let rhist: &mut [Vector3<f64>] = if R::HISTORY { &mut nl.rhist } else { &mut [] };
+        let pairs = PairsMut {
+            out: &mut s.pair,
+            touch: &mut s.touch,
+            roll: if R::ACTIVE { &mut s.pair_roll } else { &mut [] },
+            hist: &mut nl.hist,
+            rhist,
+        };
+        let mut parts = PartsMut {
+            f,
+            torque,
+            wh: &mut self.wall_hist,
+            whr: if R::HISTORY {
+                &mut self.wall_rhist
+            } else {
+                &mut []
+            },
+            pp: &mut s.part_power,
+            proll: if R::ACTIVE { &mut s.part_roll } else { &mut [] },
+            stride,
+        };
+        schedule::for_ranges(plan, 0, plan.tasks(), pairs, parts.reborrow(), &walk);
+        // Phase 2: the bands, whose partners may lie in another range, now that every pair is
+        // done.
+        let view = PairsView {
+            out: &s.pair,
+            touch: &s.touch,
+            roll: &s.pair_roll,
+            base: 0,
+        };
+        let band = |a0: usize, mut po: PartsMut<'_, D>| {
+            for q in 0..po.f.len() {
+                part_kernel(a0 + q, &view, &mut po, q);
+            }
+        };
+        schedule::for_bands(&plan.bands, 0, parts, &band);
         if update {
             let part = fixed_sum(&s.part_power);
             self.work.normal_damping += part[0] * dt;
@@ -918,9 +935,6 @@ impl<const D: usize> Simulation<D> {
 struct GatherIn<'a, const D: usize> {
     entries: &'a [u32],
     offsets: &'a [u32],
-    pairs: &'a [PairOut<D>],
-    touch: &'a [u8],
-    pair_roll: &'a [Vector3<f64>],
     walls: &'a [Wall<D>],
     t: f64,
     dt: f64,
@@ -931,6 +945,113 @@ struct GatherIn<'a, const D: usize> {
     radius: &'a [f64],
     mass: &'a [f64],
     update: bool,
+}
+
+/// The pair results a particle kernel reads: pairs `base..base + out.len()` of the list.
+struct PairsView<'a, const D: usize> {
+    out: &'a [PairOut<D>],
+    touch: &'a [u8],
+    /// Empty without a rolling model.
+    roll: &'a [Vector3<f64>],
+    base: usize,
+}
+
+/// Per-pair storage of a contiguous run of pairs (the unused rolling arrays empty).
+struct PairsMut<'a, const D: usize> {
+    out: &'a mut [PairOut<D>],
+    touch: &'a mut [u8],
+    roll: &'a mut [Vector3<f64>],
+    hist: &'a mut [Vect<D>],
+    rhist: &'a mut [Vector3<f64>],
+}
+
+impl<const D: usize> Split for PairsMut<'_, D> {
+    fn split_at(self, at: usize) -> (Self, Self) {
+        let (o0, o1) = self.out.split_at_mut(at);
+        let (t0, t1) = self.touch.split_at_mut(at);
+        let (r0, r1) = split_used(self.roll, at);
+        let (h0, h1) = self.hist.split_at_mut(at);
+        let (q0, q1) = split_used(self.rhist, at);
+        (
+            Self {
+                out: o0,
+                touch: t0,
+                roll: r0,
+                hist: h0,
+                rhist: q0,
+            },
+            Self {
+                out: o1,
+                touch: t1,
+                roll: r1,
+                hist: h1,
+                rhist: q1,
+            },
+        )
+    }
+}
+
+/// Per-particle outputs of a contiguous run of particles (the unused rolling arrays empty).
+struct PartsMut<'a, const D: usize> {
+    f: &'a mut [Vect<D>],
+    torque: &'a mut [Vector3<f64>],
+    /// Wall histories, `stride` per particle.
+    wh: &'a mut [Vect<D>],
+    whr: &'a mut [Vector3<f64>],
+    pp: &'a mut [[f64; 5]],
+    proll: &'a mut [f64],
+    stride: usize,
+}
+
+impl<const D: usize> PartsMut<'_, D> {
+    fn reborrow(&mut self) -> PartsMut<'_, D> {
+        PartsMut {
+            f: self.f,
+            torque: self.torque,
+            wh: self.wh,
+            whr: self.whr,
+            pp: self.pp,
+            proll: self.proll,
+            stride: self.stride,
+        }
+    }
+}
+
+impl<const D: usize> Split for PartsMut<'_, D> {
+    fn split_at(self, at: usize) -> (Self, Self) {
+        let st = self.stride;
+        let (f0, f1) = self.f.split_at_mut(at);
+        let (t0, t1) = self.torque.split_at_mut(at);
+        let (w0, w1) = self.wh.split_at_mut(at * st);
+        let (r0, r1) = split_used(self.whr, at * st);
+        let (p0, p1) = self.pp.split_at_mut(at);
+        let (q0, q1) = split_used(self.proll, at);
+        (
+            Self {
+                f: f0,
+                torque: t0,
+                wh: w0,
+                whr: r0,
+                pp: p0,
+                proll: q0,
+                stride: st,
+            },
+            Self {
+                f: f1,
+                torque: t1,
+                wh: w1,
+                whr: r1,
+                pp: p1,
+                proll: q1,
+                stride: st,
+            },
+        )
+    }
+}
+
+/// `v.split_at_mut(at)`, or two empty slices for an unused (empty) array.
+fn split_used<T>(v: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
+    v.split_at_mut(if v.is_empty() { 0 } else { at })
 }
 
 /// The contacts of one particle, summed: pairs in partner-id order, then the walls in order.
@@ -956,6 +1077,7 @@ struct ContactSum<const D: usize> {
 #[inline(never)]
 fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     gi: &GatherIn<'_, D>,
+    pv: &PairsView<'_, D>,
     slots: &Slots<C, R, Dm, N>,
     a: usize,
     wh: &mut [Vect<D>],
@@ -972,19 +1094,19 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
     // Rolling torque on this particle (only with a rolling model).
     let mut troll = Vector3::zeros();
     for &e in &gi.entries[gi.offsets[a] as usize..gi.offsets[a + 1] as usize] {
-        let k = (e & !J_ROLE) as usize;
+        let k = (e & !J_ROLE) as usize - pv.base;
         // A pair out of contact adds nothing (its PairOut is stale, not zero).
-        if gi.touch[k] == 0 {
+        if pv.touch[k] == 0 {
             continue;
         }
-        let o = &gi.pairs[k];
+        let o = &pv.out[k];
         if e & J_ROLE != 0 {
             f -= o.force;
             fd -= o.damping;
             ft -= o.tangential;
             fc -= o.cohesion;
             if R::ACTIVE {
-                troll += gi.pair_roll[k];
+                troll += pv.roll[k];
             }
         } else {
             f += o.force;
@@ -992,7 +1114,7 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
             ft += o.tangential;
             fc += o.cohesion;
             if R::ACTIVE {
-                troll -= gi.pair_roll[k];
+                troll -= pv.roll[k];
             }
         }
         cross += o.cross;
@@ -1015,8 +1137,12 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
             None
         };
         let Some((wc, g)) = contact else {
-            *h = Vect::<D>::zeros();
-            if R::HISTORY {
+            // Reset the history, writing only when it is not +0 already: most particles touch
+            // no wall, and rewriting their zeros would stream the whole array through memory.
+            if h.iter().any(|c| c.to_bits() != 0) {
+                *h = Vect::<D>::zeros();
+            }
+            if R::HISTORY && rh.iter().any(|c| c.to_bits() != 0) {
                 *rh = Vector3::zeros();
             }
             continue;

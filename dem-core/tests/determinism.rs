@@ -89,3 +89,59 @@ fn positions_are_bit_identical_for_1_2_3_7_threads_and_independent_of_skin() {
         "skin 0.1 d vs 0.4 d differ by {worst:e} (relative)"
     );
 }
+
+/// The force schedule (dem_core::schedule) needs the pairs grouped by owner; a list in another
+/// order (as saved by versions before the schedule: grouped by the first particle) is
+/// regrouped on its first use. Pair order must change no bit: here the pair list of a running
+/// pile is reversed (entries remapped) and both copies run on, on 3 threads (so the bands of
+/// the schedule are used). Cost: 2 × 300 steps of 10⁴ spheres after 400, about 3 s.
+#[test]
+fn pair_order_changes_no_bit() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut a = pile(0.1 * D_GRAIN);
+        a.run(400).unwrap();
+        let mut b = a.clone();
+        let nl = &mut b.neighbors;
+        let np = nl.pi.len();
+        nl.pi.reverse();
+        nl.pj.reverse();
+        nl.hist.reverse();
+        for e in &mut nl.entries {
+            let k = (*e & !dem_core::neighbor::J_ROLE) as usize;
+            *e = (np - 1 - k) as u32 | (*e & dem_core::neighbor::J_ROLE);
+        }
+        nl.span = None;
+        let owners: Vec<usize> = (0..np).map(|k| nl.owner(k)).collect();
+        assert!(
+            owners.windows(2).any(|w| w[0] > w[1]),
+            "the reversed list must not be grouped by owner"
+        );
+        let b0 = b.neighbors.builds;
+        a.run(300).unwrap();
+        b.run(300).unwrap();
+        assert_eq!(a.neighbors.builds, b.neighbors.builds);
+        assert!(b.neighbors.builds > b0, "the run must rebuild the list too");
+        let bits = |s: &Simulation<3>| -> Vec<u64> {
+            let p = &s.particles;
+            (0..p.len())
+                .flat_map(|k| {
+                    p.x[k]
+                        .iter()
+                        .chain(p.v[k].iter())
+                        .chain(p.omega[k].iter())
+                        .map(|c| c.to_bits())
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        };
+        assert!(
+            bits(&a) == bits(&b),
+            "the pair order changed the trajectory"
+        );
+        assert_eq!(a.work, b.work);
+    });
+}
