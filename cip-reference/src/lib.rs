@@ -66,4 +66,4 @@ pub use config::{Boundary, CipConfig};
 pub use error::CipError;
 pub use grid::Grid;
 pub use output::{CellFields, HeightProfile};
-pub use solver::{Cip, PhiState, Rect, StepInfo};
+pub use solver::{Cip, PhaseSeconds, PhiState, Rect, StepInfo};

@@ -74,6 +74,52 @@ pub struct StepInfo {
     pub mass_error: f64,
     /// Largest face velocity component after the step (m/s).
     pub max_speed: f64,
+    /// Wall-clock seconds of the step's phases (a cost measurement for `harness bench`, not a
+    /// result: it differs from run to run).
+    pub seconds: PhaseSeconds,
+}
+
+/// Wall-clock seconds of one step's phases ([`StepInfo::seconds`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PhaseSeconds {
+    /// Face densities and the Bingham viscosities in the cells and at the vertices.
+    pub properties: f64,
+    /// Assembly and multigrid-preconditioned CG solve of the implicit viscous step.
+    pub viscous: f64,
+    /// Assembly and multigrid-preconditioned CG solve of the pressure projection, with the
+    /// gradient updates around it.
+    pub pressure: f64,
+    /// C-CUP derivative update and the CIP / CIP-CSL2 advection of φ, u and v.
+    pub advection: f64,
+    /// The non-finite check, the mass error and the largest speed.
+    pub checks: f64,
+}
+
+impl PhaseSeconds {
+    /// The phases in order, with their names.
+    pub fn named(&self) -> [(&'static str, f64); 5] {
+        [
+            ("properties", self.properties),
+            ("viscous solve", self.viscous),
+            ("pressure solve", self.pressure),
+            ("advection", self.advection),
+            ("checks", self.checks),
+        ]
+    }
+
+    /// The sum of every phase.
+    pub fn total(&self) -> f64 {
+        self.named().iter().map(|(_, s)| s).sum()
+    }
+
+    /// Adds `o` phase by phase.
+    pub fn add(&mut self, o: &Self) {
+        self.properties += o.properties;
+        self.viscous += o.viscous;
+        self.pressure += o.pressure;
+        self.advection += o.advection;
+        self.checks += o.checks;
+    }
 }
 
 /// The colour function and its auxiliary data.
@@ -439,6 +485,13 @@ impl Cip {
     }
 
     fn step_inner(&mut self, dt: f64, w: &mut Workspace) -> Result<StepInfo, CipError> {
+        let mut seconds = PhaseSeconds::default();
+        let mut clock = std::time::Instant::now();
+        let mut lap = |phase: &mut f64| {
+            let now = std::time::Instant::now();
+            *phase += (now - clock).as_secs_f64();
+            clock = now;
+        };
         let g = self.grid;
         let cfg = &self.config;
         // 2. properties
@@ -463,6 +516,7 @@ impl Cip {
         );
         w.u0.copy_from_slice(&self.u);
         w.v0.copy_from_slice(&self.v);
+        lap(&mut seconds.properties);
         // 3a. viscous + gravity + old pressure gradient
         w.visc
             .assemble(&g, &w.rho_u, &w.rho_v, &self.eta, &w.eta_n, dt);
@@ -479,6 +533,7 @@ impl Cip {
             cfg.max_iter,
         );
         vi.ok_or_error("viscous", self.steps + 1, cfg.viscous_tol)?;
+        lap(&mut seconds.viscous);
         // 3b. projection for the whole pressure
         add_gradient(
             &g,
@@ -511,6 +566,7 @@ impl Cip {
             &mut self.u,
             &mut self.v,
         );
+        lap(&mut seconds.pressure);
         // 3c. C-CUP derivative update
         let lu = g.u_layout();
         let lv = g.v_layout();
@@ -570,10 +626,14 @@ impl Cip {
         std::mem::swap(&mut self.vx, &mut w.b[1]);
         std::mem::swap(&mut self.vy, &mut w.b[2]);
         self.wall_derivatives();
+        lap(&mut seconds.advection);
         // 5. clock, checks, mass
         self.time += dt;
         self.steps += 1;
         self.check_finite()?;
+        let mass_error = self.mass_error();
+        let max_speed = MacVelocity::new(&g, &self.u, &self.v).max_speed();
+        lap(&mut seconds.checks);
         Ok(StepInfo {
             step: self.steps,
             time: self.time,
@@ -582,8 +642,9 @@ impl Cip {
             pressure_residual: pi.residual,
             viscous_iterations: vi.iterations,
             viscous_residual: vi.residual,
-            mass_error: self.mass_error(),
-            max_speed: MacVelocity::new(&g, &self.u, &self.v).max_speed(),
+            mass_error,
+            max_speed,
+            seconds,
         })
     }
 

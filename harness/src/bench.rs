@@ -9,9 +9,10 @@
 //! then cached).
 //!
 //! Each row gives the particles or cells, steps, wall seconds, the rate, the parallel efficiency
-//! against the 1-thread row, the neighbour-search share of the DEM time (rebuild checks and
-//! rebuilds, `NeighborList::search_seconds`), the CIP's mean pressure and viscous iterations per
-//! step, the process's peak resident memory after the workload (`VmHWM`: monotone over the
+//! against the 1-thread row, the neighbour-search share of the DEM time (the rebuilds,
+//! `NeighborList::search_seconds`; the rebuild check runs inside the first integration pass and
+//! is not in it), the CIP's mean pressure and viscous iterations per step, where a CIP step's
+//! time goes phase by phase (`cip_reference::PhaseSeconds`, in the notes), the process's peak resident memory after the workload (`VmHWM`: monotone over the
 //! invocation, so a workload's own peak is at most that) and the 1-minute load average before and
 //! after (marked "loaded" when it starts above 0.5 per core; the 1-minute average includes the
 //! benchmark's own previous rows, so the mark is conservative).
@@ -314,6 +315,7 @@ fn cip_rows(
     steps: u64,
     counts: &[usize],
     table: &mut String,
+    notes: &mut Vec<String>,
 ) -> anyhow::Result<()> {
     let text = std::fs::read_to_string(path)?;
     let text = match dx {
@@ -337,19 +339,23 @@ fn cip_rows(
             .context("thread pool")?;
         let mut cip = base.clone();
         let l0 = load_average();
-        let (wall, pit, vit) = pool.install(|| -> anyhow::Result<(f64, usize, usize)> {
+        type Timed = (f64, usize, usize, cip_reference::PhaseSeconds);
+        let (wall, pit, vit, phases) = pool.install(|| -> anyhow::Result<Timed> {
             for _ in 0..2 {
                 cip.step()?; // warm-up
             }
             let start = Instant::now();
             let (mut p, mut v) = (0, 0);
+            let mut ph = cip_reference::PhaseSeconds::default();
             for _ in 0..steps {
                 let s = cip.step()?;
                 p += s.pressure_iterations;
                 v += s.viscous_iterations;
+                ph.add(&s.seconds);
             }
-            Ok((start.elapsed().as_secs_f64(), p, v))
+            Ok((start.elapsed().as_secs_f64(), p, v, ph))
         })?;
+        notes.push(cip_split(label, t, steps, cells, &phases, pit, vit));
         let rate = cells as f64 * steps as f64 / wall;
         let eff = single.map_or(1.0, |r1| rate / (r1 * t as f64));
         single.get_or_insert(rate);
@@ -367,6 +373,38 @@ fn cip_rows(
         eprintln!("{label}: CIP, {t} threads: {rate:.3e} cell-steps/s");
     }
     Ok(())
+}
+
+/// Where the time of a CIP workload's steps goes, phase by phase, and what the 2 × 10⁶
+/// cell-steps/s target of issue 9 would leave per step.
+fn cip_split(
+    label: &str,
+    threads: usize,
+    steps: u64,
+    cells: usize,
+    ph: &cip_reference::PhaseSeconds,
+    pressure_iterations: usize,
+    viscous_iterations: usize,
+) -> String {
+    let total = ph.total().max(f64::MIN_POSITIVE);
+    let per_step = total / steps as f64;
+    let share = |s: f64| 100.0 * s / total;
+    let per_iter = |s: f64, it: usize| 1e3 * s / it.max(1) as f64;
+    let target = 1e3 * cells as f64 / 2.0e6;
+    format!(
+        "{label}, {threads} thread(s): a step takes {:.0} ms — properties {:.0} %, viscous solve {:.0} % ({:.1} CG iterations per step, {:.2} ms each), pressure solve {:.0} % ({:.1} iterations, {:.2} ms each), advection {:.0} %, checks {:.0} %. 2 × 10⁶ cell-steps/s would allow {target:.0} ms per step; the two solves alone take {:.0} ms.",
+        1e3 * per_step,
+        share(ph.properties),
+        share(ph.viscous),
+        viscous_iterations as f64 / steps as f64,
+        per_iter(ph.viscous, viscous_iterations),
+        share(ph.pressure),
+        pressure_iterations as f64 / steps as f64,
+        per_iter(ph.pressure, pressure_iterations),
+        share(ph.advection),
+        share(ph.checks),
+        1e3 * (ph.viscous + ph.pressure) / steps as f64,
+    )
 }
 
 fn finish(
@@ -470,7 +508,15 @@ pub fn suite(
         );
         let path = resolve_scene(&w.scene)?;
         if let Some(dx) = w.dx {
-            cip_rows(&w.name, &path, Some(dx), w.steps, &counts, &mut table)?;
+            cip_rows(
+                &w.name,
+                &path,
+                Some(dx),
+                w.steps,
+                &counts,
+                &mut table,
+                &mut notes,
+            )?;
             continue;
         }
         let (sc, stext) = Scene::load(&path)?;
