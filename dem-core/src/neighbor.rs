@@ -34,8 +34,7 @@ pub const J_ROLE: u32 = 1 << 31;
 pub struct NeighborList<const D: usize> {
     /// Skin distance (m).
     pub skin: f64,
-    /// Index of each pair's first particle (the lower id). Pairs are ordered by owner
-    /// ([`NeighborList::owner`]).
+    /// Index of each pair's first particle (the lower id). Pairs are ordered by [`owner`].
     pub pi: Vec<u32>,
     /// Index of each pair's second particle.
     pub pj: Vec<u32>,
@@ -76,13 +75,21 @@ impl<const D: usize> NeighborList<D> {
     /// True when some particle has moved more than half the skin since the last build (or the
     /// list was never built / the particle count changed).
     pub fn needs_rebuild(&self, x: &[Vect<D>]) -> bool {
-        if self.x_build.len() != x.len() || self.builds == 0 {
-            return true;
+        match self.moved_limit(x.len()) {
+            None => true,
+            Some(lim) => x
+                .par_iter()
+                .zip(self.x_build.par_iter())
+                .any(|(a, b)| moved_beyond(a, b, lim)),
         }
-        let lim = 0.25 * self.skin * self.skin;
-        x.par_iter()
-            .zip(self.x_build.par_iter())
-            .any(|(a, b)| (a - b).norm_squared() > lim)
+    }
+
+    /// The squared displacement (skin/2)² beyond which a particle forces a rebuild, or `None`
+    /// when the list of `n` particles needs one anyway (never built, or the count changed).
+    /// With [`moved_beyond`], the test of [`NeighborList::needs_rebuild`] for callers that
+    /// fold it into a pass of their own.
+    pub fn moved_limit(&self, n: usize) -> Option<f64> {
+        (self.x_build.len() == n && self.builds > 0).then_some(0.25 * self.skin * self.skin)
     }
 
     /// Re-sorts `p` (and the per-particle `extra` rows of `stride` values, e.g. wall histories)
@@ -251,29 +258,24 @@ impl<const D: usize> NeighborList<D> {
             .for_each(|seg| seg.sort_unstable_by_key(|&e| partner(e)));
         self.offsets = offsets;
         self.entries = entries;
-        self.span = None;
+        // Grouped by owner as built: only the span is left to measure.
+        self.span = Some(span(&self.pi, &self.pj));
         self.x_build = p.x.clone();
         self.builds += 1;
     }
 
-    /// The owner of pair k: whichever of its particles comes first in the particle arrays. The
-    /// force schedule ([`crate::schedule`]) computes a pair with its owner's block.
-    #[inline]
-    pub fn owner(&self, k: usize) -> usize {
-        self.pi[k].min(self.pj[k]) as usize
-    }
-
-    /// Makes the pairs ordered by owner (lists saved by older versions were ordered by their
+    /// Makes the pairs ordered by [`owner`] (lists saved by older versions were ordered by their
     /// first particle; the order of the pairs changes no result) and returns the span, the
-    /// largest |i − j| of a pair. Measured once per list.
+    /// largest |i − j| of a pair. A rebuild sets the span; a loaded list is checked once.
     pub fn prepare_schedule(&mut self) -> usize {
         if let Some(s) = self.span {
             return s;
         }
         let np = self.pi.len();
-        if !(1..np).all(|k| self.owner(k - 1) <= self.owner(k)) {
+        let own = |k: usize| owner(&self.pi, &self.pj, k);
+        if !(1..np).all(|k| own(k - 1) <= own(k)) {
             let mut perm: Vec<u32> = (0..np as u32).collect();
-            perm.sort_by_key(|&k| self.owner(k as usize)); // stable
+            perm.sort_by_key(|&k| own(k as usize)); // stable
             let pick = |v: &[u32]| -> Vec<u32> { perm.iter().map(|&k| v[k as usize]).collect() };
             let (pi, pj) = (pick(&self.pi), pick(&self.pj));
             self.hist = perm.iter().map(|&k| self.hist[k as usize]).collect();
@@ -290,13 +292,34 @@ impl<const D: usize> NeighborList<D> {
             self.pi = pi;
             self.pj = pj;
         }
-        let span = (0..np)
-            .map(|k| self.pi[k].abs_diff(self.pj[k]) as usize)
-            .max()
-            .unwrap_or(0);
+        let span = span(&self.pi, &self.pj);
         self.span = Some(span);
         span
     }
+}
+
+/// Whether a particle now at `x` moved beyond the limit `lim` ([`NeighborList::moved_limit`])
+/// from `x_build`.
+#[inline(always)]
+pub fn moved_beyond<const D: usize>(x: &Vect<D>, x_build: &Vect<D>, lim: f64) -> bool {
+    (x - x_build).norm_squared() > lim
+}
+
+/// The owner of the pair (`pi[k]`, `pj[k]`): whichever of its particles comes first in the
+/// particle arrays. The force schedule ([`crate::schedule`]) computes a pair with its owner's
+/// block.
+#[inline(always)]
+pub fn owner(pi: &[u32], pj: &[u32], k: usize) -> usize {
+    pi[k].min(pj[k]) as usize
+}
+
+/// Largest index distance |i − j| of the pairs.
+fn span(pi: &[u32], pj: &[u32]) -> usize {
+    pi.iter()
+        .zip(pj)
+        .map(|(&i, &j)| i.abs_diff(j) as usize)
+        .max()
+        .unwrap_or(0)
 }
 
 /// Reorders per-particle rows of `stride` values so that new row k holds old row `perm[k]`.

@@ -26,8 +26,9 @@ pub struct Plan {
     pub parts: Vec<usize>,
     /// Pair bounds: the pairs owned by range t are `pairs[t]..pairs[t + 1]`.
     pub pairs: Vec<usize>,
-    /// The particles of range t summed during its walk (all of their pairs are owned in it).
-    pub interior: Vec<(usize, usize)>,
+    /// The first particle of range t summed during its walk: from there to the range's end,
+    /// all of a particle's pairs are owned in the range.
+    pub interior: Vec<usize>,
     /// The rest of each range, summed after all pairs (sorted, disjoint).
     pub bands: Vec<(usize, usize)>,
 }
@@ -67,7 +68,7 @@ impl Plan {
         for t in 0..tasks {
             let (a0, a1) = (self.parts[t], self.parts[t + 1]);
             let lo = if a0 == 0 { 0 } else { (a0 + span).min(a1) };
-            self.interior.push((lo, a1));
+            self.interior.push(lo);
             if a0 < lo {
                 self.bands.push((a0, lo));
             }
@@ -174,7 +175,8 @@ mod tests {
         let mut plan = Plan::default();
         plan.build(|k| own[k], own.len(), 10, 3, 2);
         let mut seen = [0; 10];
-        for &(lo, hi) in plan.interior.iter().chain(&plan.bands) {
+        let interiors = (0..plan.tasks()).map(|t| (plan.interior[t], plan.parts[t + 1]));
+        for (lo, hi) in interiors.chain(plan.bands.iter().copied()) {
             for a in lo..hi {
                 seen[a] += 1;
             }
@@ -186,8 +188,7 @@ mod tests {
                 assert!((plan.parts[t]..plan.parts[t + 1]).contains(&own[k]));
             }
             // Interior particles have no pair owned before their range.
-            let (lo, _) = plan.interior[t];
-            assert!(t == 0 || lo >= plan.parts[t] + 2);
+            assert!(t == 0 || plan.interior[t] >= plan.parts[t] + 2);
         }
         assert_eq!(Plan::first_owned(|k| own[k], 0, own.len(), 3), 6);
     }

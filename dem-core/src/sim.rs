@@ -33,7 +33,7 @@ use crate::effects::gravity::Gravity;
 use crate::effects::sjkr_cohesion::{pair_area, wall_area, Cohesion, NoCohesion, Sjkr};
 use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
-use crate::neighbor::{NeighborList, J_ROLE};
+use crate::neighbor::{moved_beyond, owner, NeighborList, J_ROLE};
 use crate::particles::{Particles, INERTIA_FACTOR};
 use crate::schedule::{self, Plan, Split, BLOCK};
 use crate::vector::{assert_dim, Vect};
@@ -399,9 +399,8 @@ impl<const D: usize> Simulation<D> {
         let dtf = 0.5 * dt;
         let nl = &self.neighbors;
         let p = &mut self.particles;
-        let check = nl.x_build.len() == p.len() && nl.builds > 0;
-        let lim = 0.25 * nl.skin * nl.skin;
-        let xb: &[Vect<D>] = if check { &nl.x_build } else { &[] };
+        let limit = nl.moved_limit(p.len());
+        let xb: &[Vect<D>] = if limit.is_some() { &nl.x_build } else { &[] };
         let moved =
             p.x.par_iter_mut()
                 .zip(p.v.par_iter_mut())
@@ -415,10 +414,10 @@ impl<const D: usize> Simulation<D> {
                     *v += f * (dtf / m);
                     *x += *v * dt;
                     *w += t * (dtf / (INERTIA_FACTOR * r * r * m));
-                    check && (*x - xb[a]).norm_squared() > lim
+                    limit.is_some_and(|lim| moved_beyond(x, &xb[a], lim))
                 })
                 .reduce(|| false, |a, b| a || b);
-        moved || !check
+        moved || limit.is_none()
     }
 
     /// Velocity Verlet second half (LAMMPS `FixNVESphere::final_integrate`).
@@ -498,7 +497,8 @@ impl<const D: usize> Simulation<D> {
             rayon::current_num_threads().clamp(1, np / MIN_LEN)
         };
         let nl = &mut self.neighbors;
-        let owner = |k: usize| nl.pi[k].min(nl.pj[k]) as usize;
+        let (pi, pj) = (&nl.pi, &nl.pj);
+        let owner = |k: usize| owner(pi, pj, k);
         s.plan.build(owner, np, n, tasks, span);
         let plan = &s.plan;
         let Particles {
@@ -516,7 +516,6 @@ impl<const D: usize> Simulation<D> {
         let t = self.time;
         let gravity = self.config.gravity;
         let drag = self.config.drag;
-        let (pi, pj) = (&nl.pi, &nl.pj);
         let pair_kernel = |out: &mut PairOut<D>,
                            touch: &mut u8,
                            roll: &mut Vector3<f64>,
@@ -635,8 +634,7 @@ impl<const D: usize> Simulation<D> {
         let walk = |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>| {
             let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
             let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-            let (lo, hi) = plan.interior[task];
-            let (mut e, mut k, mut g) = (a0, k0, lo);
+            let (mut e, mut k, mut g) = (a0, k0, plan.interior[task]);
             let (mut no_roll, mut no_rh) = (Vector3::zeros(), Vector3::zeros());
             while e < a1 {
                 let e2 = (e + BLOCK).min(a1);
@@ -665,15 +663,15 @@ impl<const D: usize> Simulation<D> {
                 }
                 k = k2;
                 e = e2;
-                let ready = e.min(hi);
-                if g < ready {
+                // Every particle before e now has all its pairs done.
+                if g < e {
                     let view = PairsView {
                         out: pm.out,
                         touch: pm.touch,
                         roll: pm.roll,
                         base: k0,
                     };
-                    while g < ready {
+                    while g < e {
                         part_kernel(g, &view, &mut po, g - a0);
                         g += 1;
                     }

@@ -115,7 +115,9 @@ fn pair_order_changes_no_bit() {
             *e = (np - 1 - k) as u32 | (*e & dem_core::neighbor::J_ROLE);
         }
         nl.span = None;
-        let owners: Vec<usize> = (0..np).map(|k| nl.owner(k)).collect();
+        let owners: Vec<usize> = (0..np)
+            .map(|k| dem_core::neighbor::owner(&nl.pi, &nl.pj, k))
+            .collect();
         assert!(
             owners.windows(2).any(|w| w[0] > w[1]),
             "the reversed list must not be grouped by owner"
