@@ -96,20 +96,9 @@ pub struct PhaseSeconds {
 }
 
 impl PhaseSeconds {
-    /// The phases in order, with their names.
-    pub fn named(&self) -> [(&'static str, f64); 5] {
-        [
-            ("properties", self.properties),
-            ("viscous solve", self.viscous),
-            ("pressure solve", self.pressure),
-            ("advection", self.advection),
-            ("checks", self.checks),
-        ]
-    }
-
     /// The sum of every phase.
     pub fn total(&self) -> f64 {
-        self.named().iter().map(|(_, s)| s).sum()
+        self.properties + self.viscous + self.pressure + self.advection + self.checks
     }
 
     /// Adds `o` phase by phase.
