@@ -1144,61 +1144,49 @@ pub fn fig3_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseRep
         points.push(p);
     }
     let skin_identical = all_same(&skin_runs, |p| p.0.h.clone());
-    for x in &skin_runs {
-        let mut p = x.point.clone();
-        if let (Some(prof), Some(cr)) = (&x.v, &cip_ref) {
-            p.model = Some(score(prof, cr));
-        }
-        points.push(p);
-    }
-    let ladders = ladders_of(
-        &[Knob::DtFraction, Knob::Diameter, Knob::CellSize, Knob::Cfl],
-        &points,
-        l.recommend_within,
-    );
-    // The check: a new packing at the recommended time step and at the finest.
     let s = l.check_seed;
-    let (check, no_check) = check_run(
-        "fig3",
-        &ladders[0],
-        s,
-        l.recommend_within,
-        opts.fresh,
-        cache_only,
-        |f, fresh| {
-            Ok(dem_raw(
-                Knob::DtFraction,
-                f,
-                s,
-                r.dem(d0, s, Some(f), None, fresh)?,
-                t,
-            ))
-        },
-        |a, b| {
-            let model = cip_ref.as_ref().map_or(f64::NAN, |c| score(a, c).primary);
-            (score(a, b).primary, model)
-        },
-    )?;
     let setup = vec![
         format!(
             "Base size `{}` of fig3.toml: DEM d = {} m, dt = {:e} s, skin 0.2 d, μ = {}, drag η = {} Pa·s (scaled ∝ d² on the diameter ladder), cohesion {} Pa; CIP Δx = {} m, CFL {base_cfl}, η₀ = {} Pa·s.",
             l.base_size, d0, base.dem_dt, dp.friction, dp.drag, dp.cohesion, base.cip_dx, cp.eta0
         ),
         format!("Errors at t = {t} s, front threshold h_f = {h_f} m; DEM seeds {:?}; recommendation bound {} (mean + 1 sd of the profile error against the finest rung).", l.seeds, l.recommend_within),
-    ]
-    .into_iter()
-    .chain(l.notes.iter().cloned())
-    .collect();
-    Ok(CaseReport {
-        case: "fig3".into(),
-        size: opts.size.clone(),
+    ];
+    case_report(
+        "fig3",
+        opts,
         points,
-        ladders,
-        skin_identical,
-        check,
-        no_check,
+        (&skin_runs, skin_identical),
+        |prof| cip_ref.as_ref().map(|cr| score(prof, cr)),
+        &[Knob::DtFraction, Knob::Diameter, Knob::CellSize, Knob::Cfl],
+        l.recommend_within,
+        // The check: a new packing at the recommended time step and at the finest.
+        |dtl| {
+            check_run(
+                "fig3",
+                dtl,
+                s,
+                l.recommend_within,
+                opts.fresh,
+                cache_only,
+                |f, fresh| {
+                    Ok(dem_raw(
+                        Knob::DtFraction,
+                        f,
+                        s,
+                        r.dem(d0, s, Some(f), None, fresh)?,
+                        t,
+                    ))
+                },
+                |a, b| {
+                    let model = cip_ref.as_ref().map_or(f64::NAN, |c| score(a, c).primary);
+                    (score(a, b).primary, model)
+                },
+            )
+        },
         setup,
-    })
+        &l.notes,
+    )
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1414,39 +1402,7 @@ pub fn column_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseR
         points.push(p);
     }
     let skin_identical = all_same(&skin_runs, |v| v.1);
-    for x in &skin_runs {
-        let mut p = x.point.clone();
-        p.model = x.v.map(|(d, _)| Errors::relative(d, d_exp));
-        points.push(p);
-    }
-    let ladders = ladders_of(
-        &[Knob::DtFraction, Knob::Diameter],
-        &points,
-        l.recommend_within,
-    );
     let s = l.check_seed;
-    let (check, no_check) = check_run(
-        "column",
-        &ladders[0],
-        s,
-        l.recommend_within,
-        opts.fresh,
-        cache_only,
-        |f, fresh| {
-            Ok(col_raw(
-                Knob::DtFraction,
-                f,
-                s,
-                r.run(d0, s, Some(f), None, fresh)?,
-            ))
-        },
-        |a, b| {
-            (
-                Errors::relative(a.0, b.0).primary,
-                Errors::relative(a.0, d_exp).primary,
-            )
-        },
-    )?;
     let setup = vec![
         format!(
             "Base size `{}` of column.toml: d = {} mm, dt = {:e} s, skin 0.2 d; set `{}` ({}); tube R₀ = {} cm, h₀ = {} cm; runs end at rest (SPEC §2) or at {} s.",
@@ -1456,19 +1412,79 @@ pub fn column_case(opts: &CostOptions, cache_only: bool) -> anyhow::Result<CaseR
             "Errors: final D_h against the finest rung (same seed, else its seed-mean) and against the experiment's {:.2} cm; seeds {:?}; recommendation bound {} (mean + 1 sd against the finest rung).",
             d_exp * 100.0, l.seeds, l.recommend_within
         ),
-    ]
-    .into_iter()
-    .chain(l.notes.iter().cloned())
-    .collect();
+    ];
+    case_report(
+        "column",
+        opts,
+        points,
+        (&skin_runs, skin_identical),
+        |&(d, _)| Some(Errors::relative(d, d_exp)),
+        &[Knob::DtFraction, Knob::Diameter],
+        l.recommend_within,
+        |dtl| {
+            check_run(
+                "column",
+                dtl,
+                s,
+                l.recommend_within,
+                opts.fresh,
+                cache_only,
+                |f, fresh| {
+                    Ok(col_raw(
+                        Knob::DtFraction,
+                        f,
+                        s,
+                        r.run(d0, s, Some(f), None, fresh)?,
+                    ))
+                },
+                |a, b| {
+                    (
+                        Errors::relative(a.0, b.0).primary,
+                        Errors::relative(a.0, d_exp).primary,
+                    )
+                },
+            )
+        },
+        setup,
+        &l.notes,
+    )
+}
+
+/// The end both cases share: the skin runs join the points with their model errors (`model`
+/// of a finished run), the ladders of `knobs` are formed, `check` checks the time-step
+/// recommendation on the first of them (the DtFraction ladder), and the report is put together
+/// with the setup lines and the case's notes.
+#[allow(clippy::too_many_arguments)]
+fn case_report<V>(
+    case: &str,
+    opts: &CostOptions,
+    mut points: Vec<Point>,
+    (skin_runs, skin_identical): (&[Raw<V>], Option<bool>),
+    model: impl Fn(&V) -> Option<Errors>,
+    knobs: &[Knob],
+    within: f64,
+    check: impl FnOnce(&Ladder) -> anyhow::Result<(Option<Check>, Option<String>)>,
+    setup: Vec<String>,
+    notes: &[String],
+) -> anyhow::Result<CaseReport> {
+    for x in skin_runs {
+        let mut p = x.point.clone();
+        if let Some(m) = x.v.as_ref().and_then(&model) {
+            p.model = Some(m);
+        }
+        points.push(p);
+    }
+    let ladders = ladders_of(knobs, &points, within);
+    let (check, no_check) = check(&ladders[0])?;
     Ok(CaseReport {
-        case: "column".into(),
+        case: case.into(),
         size: opts.size.clone(),
         points,
         ladders,
         skin_identical,
         check,
         no_check,
-        setup,
+        setup: setup.into_iter().chain(notes.iter().cloned()).collect(),
     })
 }
 
