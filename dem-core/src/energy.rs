@@ -15,6 +15,12 @@
 //!
 //! residual = mechanical(t) − mechanical(0) + Σ work out − work in: it closes to the time
 //! discretisation error (O(dt²)), which is what the budget is for.
+//!
+//! Booking the works costs about a tenth of a step (the pair kernel keeps three more vectors
+//! per contact, the particle kernel sums them and takes five dot products). A run that does
+//! not need the check turns it off (`SimConfig::energy_budget = false`, scene key
+//! `[run] energy_budget`): the trajectory is bit-identical, and the budget then says it was
+//! not tracked (`EnergyBudget::tracked`, NaN residual) rather than report a false zero.
 
 use serde::{Deserialize, Serialize};
 
@@ -39,8 +45,13 @@ pub struct Work {
 }
 
 /// A snapshot of the energy budget (J).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnergyBudget {
+    /// Whether the works were booked (`SimConfig::energy_budget`). When not, `work` is all
+    /// zero and `dissipated_tangential` and `residual` are NaN; the energies of the state
+    /// (kinetic, gravitational, elastic, mechanical) are still exact.
+    #[serde(default = "tracked_default")]
+    pub tracked: bool,
     /// Translational kinetic energy Σ ½ m v².
     pub kinetic_translational: f64,
     /// Rotational kinetic energy Σ ½ (2/5 m R²) ω².
@@ -52,6 +63,7 @@ pub struct EnergyBudget {
     /// Energy in the tangential springs, ½ k_t √(δR_eff) |s|² (part of `work.tangential`).
     pub elastic_tangential: f64,
     /// Dissipated by tangential damping and friction: work.tangential − Δ elastic_tangential.
+    #[serde(with = "nan_as_null")]
     pub dissipated_tangential: f64,
     /// The integrated works.
     pub work: Work,
@@ -60,5 +72,48 @@ pub struct EnergyBudget {
     /// kinetic + gravitational + elastic_normal.
     pub mechanical: f64,
     /// mechanical − initial + work out − work in (0 for a perfect integrator).
+    #[serde(with = "nan_as_null")]
     pub residual: f64,
+}
+
+/// A value that is NaN when not tracked, written as JSON `null` (JSON has no NaN) and read
+/// back as NaN, so that checkpoints and caches of an untracked budget load again.
+pub mod nan_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// `null` for NaN, else the number.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_nan() {
+            s.serialize_none()
+        } else {
+            s.serialize_f64(*v)
+        }
+    }
+
+    /// NaN for `null`, else the number.
+    pub fn deserialize<'de, De: Deserializer<'de>>(d: De) -> Result<f64, De::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+}
+
+fn tracked_default() -> bool {
+    true
+}
+
+impl Default for EnergyBudget {
+    fn default() -> Self {
+        Self {
+            tracked: true,
+            kinetic_translational: 0.0,
+            kinetic_rotational: 0.0,
+            gravitational: 0.0,
+            elastic_normal: 0.0,
+            elastic_tangential: 0.0,
+            dissipated_tangential: 0.0,
+            work: Work::default(),
+            initial_mechanical: 0.0,
+            mechanical: 0.0,
+            residual: 0.0,
+        }
+    }
 }

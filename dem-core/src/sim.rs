@@ -74,6 +74,17 @@ pub struct SimConfig<const D: usize> {
     pub check_every: u64,
     /// The hard time-step limit, quoted when a non-finite state is found (s).
     pub dt_limit: Option<f64>,
+    /// Whether the step books the energy budget's works ([`crate::energy`]; default true).
+    /// Off, the forces and the trajectory are bit-identical, but the pair kernel stores only
+    /// the force and n × F_t, the particle kernel computes no powers, and
+    /// [`Simulation::energy`] reports the works and the residual as not tracked: the budget is
+    /// a check on the integration that throughput runs (and LAMMPS) do without.
+    #[serde(default = "budget_default")]
+    pub energy_budget: bool,
+}
+
+fn budget_default() -> bool {
+    true
 }
 
 impl<const D: usize> Default for SimConfig<D> {
@@ -90,24 +101,35 @@ impl<const D: usize> Default for SimConfig<D> {
             drag: None,
             check_every: 100,
             dt_limit: None,
+            energy_budget: true,
         }
     }
 }
 
-/// What the pair pass leaves for the gather, per pair.
+/// What the pair pass leaves for the gather, per pair: the force on i and n × F_t.
 #[derive(Clone, Copy, Debug)]
 struct PairOut<const D: usize> {
     force: Vect<D>,
     cross: Vector3<f64>,
-    damping: Vect<D>,
-    tangential: Vect<D>,
-    cohesion: Vect<D>,
 }
 
 impl<const D: usize> PairOut<D> {
     const ZERO: Self = Self {
         force: Vect::<D>::from_array_storage(nalgebra::ArrayStorage([[0.0; D]; 1])),
         cross: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
+/// The parts of a pair's force the energy budget books (kept only when it is tracked).
+#[derive(Clone, Copy, Debug)]
+struct PairParts<const D: usize> {
+    damping: Vect<D>,
+    tangential: Vect<D>,
+    cohesion: Vect<D>,
+}
+
+impl<const D: usize> PairParts<D> {
+    const ZERO: Self = Self {
         damping: Vect::<D>::from_array_storage(nalgebra::ArrayStorage([[0.0; D]; 1])),
         tangential: Vect::<D>::from_array_storage(nalgebra::ArrayStorage([[0.0; D]; 1])),
         cohesion: Vect::<D>::from_array_storage(nalgebra::ArrayStorage([[0.0; D]; 1])),
@@ -119,14 +141,19 @@ impl<const D: usize> PairOut<D> {
 #[derive(Clone, Debug, Default)]
 struct Scratch<const D: usize> {
     /// Per pair of the list: the forces, valid only where `touch` is 1 (a pair out of contact
-    /// writes one byte, not its 15 zeros, and the gather skips it).
+    /// writes one byte, not its zeros, and the gather skips it).
     pair: Vec<PairOut<D>>,
+    /// Per pair: the budget's parts of the force, like `pair`; empty when the energy budget
+    /// is not tracked.
+    pair_parts: Vec<PairParts<D>>,
     /// Per pair: 1 if in contact this evaluation.
     touch: Vec<u8>,
+    /// Powers per particle (damping, tangential, cohesion, drag, wall input); empty when the
+    /// budget is off.
     part_power: Vec<[f64; 5]>,
     /// Rolling torque M per pair.
     pair_roll: Vec<Vector3<f64>>,
-    /// Power taken by the rolling torques, per particle.
+    /// Power taken by the rolling torques, per particle (empty when the budget is off).
     part_roll: Vec<f64>,
     /// The split of the evaluation into tasks (reused storage).
     plan: Plan,
@@ -439,6 +466,9 @@ impl<const D: usize> Simulation<D> {
     /// Walls that stopped existing between `t_old` and now take their contacts' elastic energy
     /// with them; the budget books it as `work.wall_removal`.
     fn account_removed_walls(&mut self, t_old: f64) {
+        if !self.config.energy_budget {
+            return;
+        }
         let t = self.time;
         for w in 0..self.walls.len() {
             if self.walls[w].active(t_old) && !self.walls[w].active(t) {
@@ -483,13 +513,17 @@ impl<const D: usize> Simulation<D> {
             }
         }
         let span = self.neighbors.prepare_schedule();
+        let budget = self.config.energy_budget;
+        // The budget's storage: sized when tracked, emptied (and so never touched) when not.
+        let (np_b, n_b) = if budget { (np, n) } else { (0, 0) };
         let s = &mut self.scratch;
         s.pair.resize(np, PairOut::ZERO);
         s.touch.resize(np, 0);
-        s.part_power.resize(n, [0.0; 5]);
+        s.pair_parts.resize(np_b, PairParts::ZERO);
+        s.part_power.resize(n_b, [0.0; 5]);
         if R::ACTIVE {
             s.pair_roll.resize(np, Vector3::zeros());
-            s.part_roll.resize(n, 0.0);
+            s.part_roll.resize(n_b, 0.0);
         }
         let tasks = if np < 2 * MIN_LEN {
             1
@@ -517,6 +551,7 @@ impl<const D: usize> Simulation<D> {
         let gravity = self.config.gravity;
         let drag = self.config.drag;
         let pair_kernel = |out: &mut PairOut<D>,
+                           parts: Option<&mut PairParts<D>>,
                            touch: &mut u8,
                            roll: &mut Vector3<f64>,
                            h: &mut Vect<D>,
@@ -550,10 +585,14 @@ impl<const D: usize> Simulation<D> {
                     *out = PairOut {
                         force: it.force,
                         cross: it.n_cross_ft,
-                        damping: it.damping,
-                        tangential: it.tangential,
-                        cohesion: it.cohesion,
                     };
+                    if let Some(parts) = parts {
+                        *parts = PairParts {
+                            damping: it.damping,
+                            tangential: it.tangential,
+                            cohesion: it.cohesion,
+                        };
+                    }
                     if R::ACTIVE {
                         *roll = it.rolling;
                     }
@@ -573,6 +612,7 @@ impl<const D: usize> Simulation<D> {
             radius,
             mass,
             update,
+            budget,
         };
         let part_kernel =
             |a: usize, view: &PairsView<'_, D>, out: &mut PartsMut<'_, D>, q: usize| {
@@ -610,7 +650,7 @@ impl<const D: usize> Simulation<D> {
                 }
                 out.f[q] = f;
                 out.torque[q] = torque;
-                if update {
+                if update && budget {
                     // Powers at the full-step velocity v_n = v_{n-1/2} + ½Δt F_n/m: with it the
                     // booked work telescopes exactly with velocity Verlet's kinetic energy.
                     let dtf = 0.5 * dt;
@@ -653,6 +693,7 @@ impl<const D: usize> Simulation<D> {
                     };
                     pair_kernel(
                         &mut pm.out[q],
+                        pm.parts.get_mut(q),
                         &mut pm.touch[q],
                         roll,
                         &mut pm.hist[q],
@@ -667,6 +708,7 @@ impl<const D: usize> Simulation<D> {
                 if g < e {
                     let view = PairsView {
                         out: pm.out,
+                        parts: pm.parts,
                         touch: pm.touch,
                         roll: pm.roll,
                         base: k0,
@@ -681,6 +723,7 @@ impl<const D: usize> Simulation<D> {
         let rhist: &mut [Vector3<f64>] = if R::HISTORY { &mut nl.rhist } else { &mut [] };
         let pairs = PairsMut {
             out: &mut s.pair,
+            parts: &mut s.pair_parts,
             touch: &mut s.touch,
             roll: if R::ACTIVE { &mut s.pair_roll } else { &mut [] },
             hist: &mut nl.hist,
@@ -704,6 +747,7 @@ impl<const D: usize> Simulation<D> {
         // done.
         let view = PairsView {
             out: &s.pair,
+            parts: &s.pair_parts,
             touch: &s.touch,
             roll: &s.pair_roll,
             base: 0,
@@ -714,7 +758,7 @@ impl<const D: usize> Simulation<D> {
             }
         };
         schedule::for_bands(&plan.bands, 0, parts, &band);
-        if update {
+        if update && budget {
             let part = fixed_sum(&s.part_power);
             self.work.normal_damping += part[0] * dt;
             self.work.tangential += part[1] * dt;
@@ -796,6 +840,14 @@ impl<const D: usize> Simulation<D> {
         e.work = self.work;
         e.mechanical =
             e.kinetic_translational + e.kinetic_rotational + e.gravitational + e.elastic_normal;
+        if !self.config.energy_budget {
+            // The works were not booked: what depends on them is not a number, not a zero.
+            e.tracked = false;
+            e.initial_mechanical = self.initial_energy.map_or(e.mechanical, |(m0, _)| m0);
+            e.dissipated_tangential = f64::NAN;
+            e.residual = f64::NAN;
+            return e;
+        }
         let (m0, t0) = self
             .initial_energy
             .unwrap_or((e.mechanical, e.elastic_tangential));
@@ -943,11 +995,15 @@ struct GatherIn<'a, const D: usize> {
     radius: &'a [f64],
     mass: &'a [f64],
     update: bool,
+    /// Whether the energy budget is tracked (the force parts and the wall power summed).
+    budget: bool,
 }
 
 /// The pair results a particle kernel reads: pairs `base..base + out.len()` of the list.
 struct PairsView<'a, const D: usize> {
     out: &'a [PairOut<D>],
+    /// Empty when the energy budget is not tracked.
+    parts: &'a [PairParts<D>],
     touch: &'a [u8],
     /// Empty without a rolling model.
     roll: &'a [Vector3<f64>],
@@ -957,6 +1013,7 @@ struct PairsView<'a, const D: usize> {
 /// Per-pair storage of a contiguous run of pairs (the unused rolling arrays empty).
 struct PairsMut<'a, const D: usize> {
     out: &'a mut [PairOut<D>],
+    parts: &'a mut [PairParts<D>],
     touch: &'a mut [u8],
     roll: &'a mut [Vector3<f64>],
     hist: &'a mut [Vect<D>],
@@ -966,6 +1023,7 @@ struct PairsMut<'a, const D: usize> {
 impl<const D: usize> Split for PairsMut<'_, D> {
     fn split_at(self, at: usize) -> (Self, Self) {
         let (o0, o1) = self.out.split_at_mut(at);
+        let (b0, b1) = split_used(self.parts, at);
         let (t0, t1) = self.touch.split_at_mut(at);
         let (r0, r1) = split_used(self.roll, at);
         let (h0, h1) = self.hist.split_at_mut(at);
@@ -973,6 +1031,7 @@ impl<const D: usize> Split for PairsMut<'_, D> {
         (
             Self {
                 out: o0,
+                parts: b0,
                 touch: t0,
                 roll: r0,
                 hist: h0,
@@ -980,6 +1039,7 @@ impl<const D: usize> Split for PairsMut<'_, D> {
             },
             Self {
                 out: o1,
+                parts: b1,
                 touch: t1,
                 roll: r1,
                 hist: h1,
@@ -1022,7 +1082,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
         let (t0, t1) = self.torque.split_at_mut(at);
         let (w0, w1) = self.wh.split_at_mut(at * st);
         let (r0, r1) = split_used(self.whr, at * st);
-        let (p0, p1) = self.pp.split_at_mut(at);
+        let (p0, p1) = split_used(self.pp, at);
         let (q0, q1) = split_used(self.proll, at);
         (
             Self {
@@ -1100,19 +1160,25 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
         let o = &pv.out[k];
         if e & J_ROLE != 0 {
             f -= o.force;
-            fd -= o.damping;
-            ft -= o.tangential;
-            fc -= o.cohesion;
             if R::ACTIVE {
                 troll += pv.roll[k];
             }
+            if gi.budget {
+                let b = &pv.parts[k];
+                fd -= b.damping;
+                ft -= b.tangential;
+                fc -= b.cohesion;
+            }
         } else {
             f += o.force;
-            fd += o.damping;
-            ft += o.tangential;
-            fc += o.cohesion;
             if R::ACTIVE {
                 troll -= pv.roll[k];
+            }
+            if gi.budget {
+                let b = &pv.parts[k];
+                fd += b.damping;
+                ft += b.tangential;
+                fc += b.cohesion;
             }
         }
         cross += o.cross;
@@ -1163,15 +1229,17 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
         );
         f += it.force;
         torque -= it.n_cross_ft * r;
-        fd += it.damping;
-        ft += it.tangential;
-        fc += it.cohesion;
         if R::ACTIVE {
             troll -= it.rolling;
         }
-        // A moving wall's elastic push does work F_el · v_wall (energy module doc).
-        let f_el = it.force - it.damping - it.tangential - it.cohesion;
-        wall_in += f_el.dot(&wc.v_wall);
+        if gi.budget {
+            fd += it.damping;
+            ft += it.tangential;
+            fc += it.cohesion;
+            // A moving wall's elastic push does work F_el · v_wall (energy module doc).
+            let f_el = it.force - it.damping - it.tangential - it.cohesion;
+            wall_in += f_el.dot(&wc.v_wall);
+        }
     }
     ContactSum {
         f,

@@ -262,7 +262,13 @@ fn main() -> Result<()> {
                 "{}: {} particles, {} steps to t = {:.4} s in {:.1} s on {} threads: {:.3e} particle-steps/s",
                 s.scene, s.particles, s.steps, s.time, s.wall_seconds, s.threads, s.particle_steps_per_second
             );
-            println!(
+            if !s.energy.tracked {
+                println!(
+                    "energy: mechanical {:.6e} J (initial {:.6e} J); works and residual not tracked (the scene sets [run] energy_budget = false)",
+                    s.energy.mechanical, s.energy.initial_mechanical
+                );
+            } else {
+                println!(
                 "energy: mechanical {:.6e} J (initial {:.6e} J), dissipated normal {:.3e} J, tangential {:.3e} J, drag {:.3e} J; residual {:.2e} J ({:.2e} of the initial potential energy)",
                 s.energy.mechanical,
                 s.energy.initial_mechanical,
@@ -272,6 +278,7 @@ fn main() -> Result<()> {
                 s.energy.residual,
                 s.energy_residual_relative
             );
+            }
             println!(
                 "wrote {}/particles.pvd and {}/summary.json",
                 out.display(),

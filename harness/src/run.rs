@@ -114,7 +114,9 @@ pub struct Summary {
     /// Final energy budget.
     pub energy: EnergyBudget,
     /// |residual| / initial gravitational potential energy above the lowest particle bottom
-    /// (or / initial mechanical energy without gravity).
+    /// (or / initial mechanical energy without gravity); NaN (`null`) when the scene turned
+    /// the budget off (`[run] energy_budget = false`).
+    #[serde(with = "dem_core::energy::nan_as_null")]
     pub energy_residual_relative: f64,
     /// Time series at each output.
     pub series: Vec<Sample>,

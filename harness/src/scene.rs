@@ -459,6 +459,11 @@ pub struct Run {
     /// for stability tests; the run is expected to fail at a non-finite check.
     #[serde(default)]
     pub force_dt: bool,
+    /// Book the energy budget's works every step (default true). `false` for throughput runs
+    /// that do not need the check: the trajectory is bit-identical, the step about a tenth
+    /// cheaper, and the summary says the budget was not tracked.
+    #[serde(default = "yes")]
+    pub energy_budget: bool,
 }
 
 /// What to write.
@@ -1141,6 +1146,7 @@ impl Scene {
                 drag,
                 check_every: self.run.check_every.unwrap_or(100),
                 dt_limit: Some(bounds.dt_limit),
+                energy_budget: self.run.energy_budget,
             },
             particles,
             walls,

@@ -290,6 +290,11 @@ pub fn build<const D: usize>(name: &str, text: &str) -> anyhow::Result<Built<D>>
 /// `harness run` does, without the cache: behind all walls, with the settling-only drag and
 /// damping, then at rest).
 pub fn simulation<const D: usize>(built: &Built<D>) -> anyhow::Result<Simulation<D>> {
+    // The criteria judge the budget's residual: an untracked budget would read as a pass.
+    anyhow::ensure!(
+        built.config.energy_budget,
+        "[run] energy_budget = false: the stability cases judge the energy budget; remove the key"
+    );
     let mut sim = Simulation::new(
         built.config.clone(),
         built.particles.clone(),

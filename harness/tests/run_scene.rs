@@ -102,3 +102,43 @@ fn elastic_column_writes_readable_vtk_and_closes_the_energy_budget() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `[run] energy_budget = false`: the run's summary says the budget was not tracked (residual
+/// `null` in summary.json, NaN when read back) instead of a false zero, and the state's energy is
+/// still reported. The trajectory's bit-identity with the budget on is dem-core's test
+/// (`tests/energy_budget_switch.rs`). Cost: the column without settling, 2000 steps, < 1 s.
+#[test]
+fn a_run_without_the_budget_says_it_was_not_tracked() {
+    let dir = scratch_dir("run-nobudget");
+    let text = std::fs::read_to_string(scene("column-elastic")).unwrap();
+    let start = text.find("[settle]").unwrap();
+    let end = text.find("[run]").unwrap();
+    let text = format!(
+        "{}{}",
+        &text[..start],
+        text[end..]
+            .replace("duration = \"0.2 s\"", "duration = \"0.01 s\"\nenergy_budget = false")
+    );
+    assert!(text.contains("energy_budget = false"));
+    let path = dir.join("nobudget.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let s = run_scene(
+        &path,
+        &RunOptions {
+            out: Some(out.clone()),
+            threads: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(s.steps, 2000);
+    assert!(!s.energy.tracked);
+    assert!(s.energy.residual.is_nan() && s.energy_residual_relative.is_nan());
+    assert!(s.energy.mechanical.is_finite() && s.energy.mechanical != 0.0);
+    let raw = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(raw.contains("\"residual\": null"), "summary.json: residual not null");
+    let back: Summary = serde_json::from_str(&raw).unwrap();
+    assert!(!back.energy.tracked && back.energy_residual_relative.is_nan());
+    let _ = std::fs::remove_dir_all(&dir);
+}
