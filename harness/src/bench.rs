@@ -58,6 +58,14 @@ pub struct Workload {
     /// Run in LAMMPS too with `--peers`.
     #[serde(default)]
     pub peers: bool,
+    /// DEM: instead of `scene`, the sand column of `data/benchmarks/column.toml` at this size
+    /// (its cached settled packing, first seed, `column_set`'s law), collapsing: the tube is
+    /// removed at t = 0 as in `harness column`.
+    #[serde(default)]
+    pub column: Option<String>,
+    /// The column's parameter set (a key of `[sets]`, not `from_sweep`).
+    #[serde(default)]
+    pub column_set: Option<String>,
 }
 
 /// `data/benchmarks/bench.toml`.
@@ -162,12 +170,6 @@ fn dem_rows<const D: usize>(
             }
         }
     }
-    let n = base.particles.len();
-    let lammps = peers && crate::peers::find(crate::peers::Peer::Lammps).available();
-    if peers && !lammps {
-        notes.push(crate::peers::missing(crate::peers::Peer::Lammps));
-    }
-    let tmp = std::env::temp_dir().join(format!("geoflow-bench-{}", std::process::id()));
     let dom = &sc.domain;
     let corner = |v: &[crate::units::Length], z: f64| -> [f64; 3] {
         [v[0].0, v[1].0, v.get(2).map_or(z, |l| l.0)]
@@ -177,7 +179,49 @@ fn dem_rows<const D: usize>(
         corner(dom.lo.get_ref(), -2.0 * rmax),
         corner(dom.hi.get_ref(), 2.0 * rmax),
     );
-    let mut single: Option<f64> = None;
+    time_rows(
+        label,
+        &base,
+        (lo, hi),
+        steps,
+        counts,
+        peers,
+        table,
+        notes,
+        ratios,
+    )?;
+    Ok(())
+}
+
+/// Times `base` for `steps` on each thread count: geoflow with the energy budget as the scene
+/// has it and, when it is on, again without it (the trajectory is the same; LAMMPS keeps no
+/// budget); with `peers`, LAMMPS in the box `lo`–`hi`, alternating.
+#[allow(clippy::too_many_arguments)]
+fn time_rows<const D: usize>(
+    label: &str,
+    base: &Simulation<D>,
+    (lo, hi): ([f64; 3], [f64; 3]),
+    steps: u64,
+    counts: &[usize],
+    peers: bool,
+    table: &mut String,
+    notes: &mut Vec<String>,
+    ratios: &mut Vec<String>,
+) -> anyhow::Result<Vec<(usize, &'static str, f64)>> {
+    let n = base.particles.len();
+    let mut all = Vec::new();
+    let lammps = peers && crate::peers::find(crate::peers::Peer::Lammps).available();
+    if peers && !lammps {
+        notes.push(crate::peers::missing(crate::peers::Peer::Lammps));
+    }
+    let tmp = std::env::temp_dir().join(format!("geoflow-bench-{}", std::process::id()));
+    // The budget settings timed: the scene's, and without the budget when the scene has it.
+    let budgets: &[bool] = if base.config.energy_budget {
+        &[true, false]
+    } else {
+        &[false]
+    };
+    let mut single: Vec<Option<f64>> = vec![None; budgets.len()];
     let mut single_peer: Option<f64> = None;
     for &t in counts {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -185,41 +229,48 @@ fn dem_rows<const D: usize>(
             .build()
             .context("thread pool")?;
         let rounds = if lammps { 2 } else { 1 };
-        let mut best: Option<Timed> = None;
+        let mut best: Vec<Option<Timed>> = (0..budgets.len()).map(|_| None).collect();
         let mut best_peer: Option<(f64, f64, (f64, f64))> = None;
         for _ in 0..rounds {
-            let mut sim = base.clone();
-            let l0 = load_average();
-            let (wall, search, builds) = pool.install(|| -> anyhow::Result<(f64, f64, u64)> {
-                sim.setup();
-                sim.run(10)?; // warm-up: first list build and allocations
-                let b0 = sim.neighbors.builds;
-                let s0 = sim.neighbors.search_seconds;
-                let start = Instant::now();
-                sim.run(steps)?;
-                Ok((
-                    start.elapsed().as_secs_f64(),
-                    sim.neighbors.search_seconds - s0,
-                    sim.neighbors.builds - b0,
-                ))
-            })?;
-            let rate = n as f64 * steps as f64 / wall;
-            if best.as_ref().is_none_or(|b| rate > b.rate) {
-                best = Some(Timed {
-                    wall,
-                    rate,
-                    share: search / wall,
-                    builds,
-                    load: (l0, load_average()),
-                });
+            for (bi, &budget) in budgets.iter().enumerate() {
+                let mut sim = base.clone();
+                sim.config.energy_budget = budget;
+                let l0 = load_average();
+                let (wall, search, builds) =
+                    pool.install(|| -> anyhow::Result<(f64, f64, u64)> {
+                        sim.setup();
+                        sim.run(10)?; // warm-up: first list build and allocations
+                        let b0 = sim.neighbors.builds;
+                        let s0 = sim.neighbors.search_seconds;
+                        let start = Instant::now();
+                        sim.run(steps)?;
+                        Ok((
+                            start.elapsed().as_secs_f64(),
+                            sim.neighbors.search_seconds - s0,
+                            sim.neighbors.builds - b0,
+                        ))
+                    })?;
+                let rate = n as f64 * steps as f64 / wall;
+                if best[bi].as_ref().is_none_or(|b| rate > b.rate) {
+                    best[bi] = Some(Timed {
+                        wall,
+                        rate,
+                        share: search / wall,
+                        builds,
+                        load: (l0, load_average()),
+                    });
+                }
+                eprintln!(
+                    "{label}: geoflow{}, {t} threads: {rate:.3e} particle-steps/s",
+                    if budget { "" } else { " (no energy budget)" }
+                );
             }
-            eprintln!("{label}: geoflow, {t} threads: {rate:.3e} particle-steps/s");
             if lammps {
                 // LAMMPS starts from the state after geoflow's warm-up-free setup: the same
                 // particles, walls (removed ones left out) and law.
                 let case = crate::peers::DemCase {
                     name: "bench".into(),
-                    sim: &base,
+                    sim: base,
                     lo,
                     hi,
                     duration: (steps + 10) as f64 * base.config.dt,
@@ -248,22 +299,32 @@ fn dem_rows<const D: usize>(
                 );
             }
         }
-        let Timed {
-            wall,
-            rate,
-            share,
-            builds,
-            load: (la, lb),
-        } = best.context("no run")?;
-        let eff = single.map_or(1.0, |r1| rate / (r1 * t as f64));
-        single.get_or_insert(rate);
-        writeln!(
-            table,
-            "| {label} | geoflow | {t} | {n} | {steps} | {wall:.2} | {rate:.3e} p-steps | {eff:.2} | {:.1} % ({builds} builds) | – | {:.0} | {la:.2} → {lb:.2}{} |",
-            100.0 * share,
-            peak_rss_mib(),
-            loaded(la)
-        )?;
+        let mut rates = Vec::new();
+        for (bi, &budget) in budgets.iter().enumerate() {
+            let Timed {
+                wall,
+                rate,
+                share,
+                builds,
+                load: (la, lb),
+            } = best[bi].take().context("no run")?;
+            let eff = single[bi].map_or(1.0, |r1| rate / (r1 * t as f64));
+            single[bi].get_or_insert(rate);
+            let code = if budget {
+                "geoflow"
+            } else {
+                "geoflow, no energy budget"
+            };
+            writeln!(
+                table,
+                "| {label} | {code} | {t} | {n} | {steps} | {wall:.2} | {rate:.3e} p-steps | {eff:.2} | {:.1} % ({builds} builds) | – | {:.0} | {la:.2} → {lb:.2}{} |",
+                100.0 * share,
+                peak_rss_mib(),
+                loaded(la)
+            )?;
+            rates.push((code, rate));
+            all.push((t, code, rate));
+        }
         if let Some((pw, pr, (pa, pb))) = best_peer {
             let eff = single_peer.map_or(1.0, |r1| pr / (r1 * t as f64));
             single_peer.get_or_insert(pr);
@@ -272,15 +333,106 @@ fn dem_rows<const D: usize>(
                 "| {label} | LAMMPS | {t} | {n} | {steps} | {pw:.2} | {pr:.3e} p-steps | {eff:.2} | – | – | – | {pa:.2} → {pb:.2}{} |",
                 loaded(pa)
             )?;
-            ratios.push(format!(
-                "{label}: geoflow / LAMMPS at {t} thread(s) / process(es): **{:.2}×**",
-                rate / pr
-            ));
+            all.push((t, "LAMMPS", pr));
+            for (code, rate) in &rates {
+                ratios.push(format!(
+                    "{label}: {code} / LAMMPS at {t} thread(s) / process(es): **{:.2}×**",
+                    rate / pr
+                ));
+            }
         }
     }
     let _ = std::fs::remove_dir_all(&tmp);
+    Ok(all)
+}
+
+/// Rows of a column workload: the settled packing of `harness column` at `size` (first seed,
+/// prepared and cached by `harness column` or here), the run scene of `set`, the tube removed at
+/// t = 0 (the collapse `harness column` times, its first `steps` steps).
+#[allow(clippy::too_many_arguments)]
+fn column_rows(
+    label: &str,
+    size: &str,
+    set: &str,
+    steps: u64,
+    counts: &[usize],
+    peers: bool,
+    table: &mut String,
+    notes: &mut Vec<String>,
+    ratios: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    use crate::column::{self, RunSpec};
+    let (b, _) = column::load()?;
+    let sz = b.sizes.get(size).with_context(|| {
+        format!("bench.toml: workload {label}: no size `{size}` in column.toml")
+    })?;
+    let set_spec = b
+        .sets
+        .get(set)
+        .with_context(|| format!("bench.toml: workload {label}: no set `{set}` in column.toml"))?;
+    let law = column::law_of(set_spec, None)
+        .with_context(|| format!("bench.toml: workload {label}: column_set `{set}`"))?;
+    let spec = RunSpec {
+        size: size.into(),
+        set: set.into(),
+        seed: *sz
+            .seeds
+            .first()
+            .context("column.toml: a size without seeds")?,
+        aspect: b.fill_height / b.tube_radius,
+        law,
+        lift_speed: None,
+    };
+    let (prep_text, run_text) = column::scenes(&b, &spec)?;
+    let path = column::root().join(&b.scene);
+    eprintln!(
+        "{label}: preparing the {size} column (settled once by `harness column`, then cached)"
+    );
+    let prep = Scene::parse(&prep_text, &path)?;
+    let (settled, _, _) = prepare::<3>(&prep, &prep_text, &path, true)?;
+    let run_scene = Scene::parse(&run_text, &path)?;
+    let built = run_scene.build::<3>(&run_text, &path)?;
+    let mut base = Simulation::new(built.config.clone(), settled.particles, built.walls.clone())?;
+    base.wall_hist = settled.wall_hist;
+    base.wall_rhist = settled.wall_rhist;
+    base.neighbors = settled.neighbors;
+    let dom = &run_scene.domain;
+    let c = |v: &[crate::units::Length]| [v[0].0, v[1].0, v[2].0];
+    let n = base.particles.len();
+    let dt = base.config.dt;
+    let rates = time_rows(
+        label,
+        &base,
+        (c(dom.lo.get_ref()), c(dom.hi.get_ref())),
+        steps,
+        counts,
+        peers,
+        table,
+        notes,
+        ratios,
+    )?;
+    // The issue's figure: 0.6 s of the paper's column (SPEC §2), at the measured rates.
+    let total = (PAPER_COLUMN_SECONDS / dt).round();
+    let projected: Vec<String> = rates
+        .iter()
+        .map(|(t, code, r)| {
+            format!(
+                "{code} {t} thread(s) / process(es) {:.1} min",
+                n as f64 * total / r / 60.0
+            )
+        })
+        .collect();
+    notes.push(format!(
+        "{label}: {n} spheres of d = {} mm, set `{set}` ({}), dt = {dt:e} s, timed over the first {steps} steps of the collapse from the settled packing. At these rates {PAPER_COLUMN_SECONDS} s of collapse ({total:.0} steps) would take: {}. A projection from the start of the collapse, not a timed full run (the dense start has the most contacts; later the pile spreads and the list is rebuilt more often).",
+        sz.diameter * 1e3,
+        set_spec.label,
+        projected.join("; ")
+    ));
     Ok(())
 }
+
+/// Simulated time of the paper-scale column run the issue times (s).
+const PAPER_COLUMN_SECONDS: f64 = 0.6;
 
 /// [`dem_rows`] in the scene's dimension; `flags` = (collapse, unsettled, peers).
 #[allow(clippy::too_many_arguments)]
@@ -506,6 +658,26 @@ pub fn suite(
             "- `{}`: {} (scene `{}`, {} steps)",
             w.name, w.description, w.scene, w.steps
         );
+        if let Some(size) = &w.column {
+            let set = w.column_set.as_deref().with_context(|| {
+                format!(
+                    "bench.toml: workload {}: `column` needs `column_set`",
+                    w.name
+                )
+            })?;
+            column_rows(
+                &w.name,
+                size,
+                set,
+                w.steps,
+                &counts,
+                peers && w.peers,
+                &mut table,
+                &mut notes,
+                &mut ratios,
+            )?;
+            continue;
+        }
         let path = resolve_scene(&w.scene)?;
         if let Some(dx) = w.dx {
             cip_rows(

@@ -320,7 +320,7 @@ pub struct ColumnOptions {
 }
 
 /// The repository root (the working directory when it holds `data/`, else the source tree's).
-pub(crate) fn root() -> PathBuf {
+pub fn root() -> PathBuf {
     if Path::new("data/benchmarks/column.toml").exists() {
         PathBuf::from(".")
     } else {
