@@ -348,10 +348,12 @@ fn time_rows<const D: usize>(
 
 /// Rows of a column workload: the settled packing of `harness column` at `size` (first seed,
 /// prepared and cached by `harness column` or here), the run scene of `set`, the tube removed at
-/// t = 0 (the collapse `harness column` times, its first `steps` steps).
+/// t = 0 (the collapse `harness column` times, its first `steps` steps). Skipped with a note
+/// when the packing is not cached, unless the workload was `named` on the command line.
 #[allow(clippy::too_many_arguments)]
 fn column_rows(
     label: &str,
+    named: bool,
     size: &str,
     set: &str,
     steps: u64,
@@ -385,10 +387,18 @@ fn column_rows(
     };
     let (prep_text, run_text) = column::scenes(&b, &spec)?;
     let path = column::root().join(&b.scene);
+    let prep = Scene::parse(&prep_text, &path)?;
+    if !named && !crate::run::is_settled_cached::<3>(&prep, &prep_text, &path)? {
+        // Preparing the paper's packing takes about an hour: only when asked for by name.
+        notes.push(format!(
+            "{label}: skipped: its settled packing is not cached yet. `harness column --size {size}` prepares it (and runs the column), or `harness bench --workload {label}` prepares it here (about an hour at the paper's size)."
+        ));
+        eprintln!("{label}: skipped (packing not cached; see the report's notes)");
+        return Ok(());
+    }
     eprintln!(
         "{label}: preparing the {size} column (settled once by `harness column`, then cached)"
     );
-    let prep = Scene::parse(&prep_text, &path)?;
     let (settled, _, _) = prepare::<3>(&prep, &prep_text, &path, true)?;
     let run_scene = Scene::parse(&run_text, &path)?;
     let built = run_scene.build::<3>(&run_text, &path)?;
@@ -667,6 +677,7 @@ pub fn suite(
             })?;
             column_rows(
                 &w.name,
+                only.contains(&w.name),
                 size,
                 set,
                 w.steps,

@@ -258,6 +258,34 @@ pub fn write_json<T: Serialize>(path: &Path, v: &T) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The cache file of a scene's settled state (whether or not it exists yet): keyed by what the
+/// settling depends on.
+fn settled_file<const D: usize>(scene: &Scene, built: &Built<D>) -> anyhow::Result<PathBuf> {
+    let key = (
+        D,
+        &scene.material,
+        &scene.particles,
+        &scene.walls,
+        &scene.effects,
+        &scene.settle,
+        built.config.dt,
+        built.config.skin,
+    );
+    cache::path_for(&cache::cache_dir(), &format!("{}-{D}d", scene.name), &key)
+}
+
+/// Whether [`prepare`] would load the scene's settled state from the cache rather than settle
+/// (false for a scene without `[settle]`, which has nothing to cache).
+pub fn is_settled_cached<const D: usize>(
+    scene: &Scene,
+    text: &str,
+    path: &Path,
+) -> anyhow::Result<bool> {
+    let built = scene.build::<D>(text, path)?;
+    let use_cache = scene.settle.as_ref().is_some_and(|s| s.get_ref().cache);
+    Ok(built.settle.is_some() && use_cache && settled_file::<D>(scene, &built)?.exists())
+}
+
 /// Builds the simulation of a scene and settles it (or loads the settled state from the cache).
 pub fn prepare<const D: usize>(
     scene: &Scene,
@@ -274,18 +302,8 @@ pub fn prepare<const D: usize>(
     let mut settle_summary = None;
     if let Some(spec) = built.settle {
         let (crit, drag, trim) = (spec.at_rest, spec.drag, spec.trim_above);
-        let key = (
-            D,
-            &scene.material,
-            &scene.particles,
-            &scene.walls,
-            &scene.effects,
-            &scene.settle,
-            built.config.dt,
-            built.config.skin,
-        );
         let use_cache = scene.settle.as_ref().is_some_and(|s| s.get_ref().cache);
-        let file = cache::path_for(&cache::cache_dir(), &format!("{}-{D}d", scene.name), &key)?;
+        let file = settled_file::<D>(scene, &built)?;
         let cached: Option<(Simulation<D>, SettleReport)> =
             if use_cache { cache::load(&file) } else { None };
         let (settled, report, was_cached) = match cached {
