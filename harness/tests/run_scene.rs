@@ -116,8 +116,10 @@ fn a_run_without_the_budget_says_it_was_not_tracked() {
     let text = format!(
         "{}{}",
         &text[..start],
-        text[end..]
-            .replace("duration = \"0.2 s\"", "duration = \"0.01 s\"\nenergy_budget = false")
+        text[end..].replace(
+            "duration = \"0.2 s\"",
+            "duration = \"0.01 s\"\nenergy_budget = false"
+        )
     );
     assert!(text.contains("energy_budget = false"));
     let path = dir.join("nobudget.toml");
@@ -137,7 +139,10 @@ fn a_run_without_the_budget_says_it_was_not_tracked() {
     assert!(s.energy.residual.is_nan() && s.energy_residual_relative.is_nan());
     assert!(s.energy.mechanical.is_finite() && s.energy.mechanical != 0.0);
     let raw = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(raw.contains("\"residual\": null"), "summary.json: residual not null");
+    assert!(
+        raw.contains("\"residual\": null"),
+        "summary.json: residual not null"
+    );
     let back: Summary = serde_json::from_str(&raw).unwrap();
     assert!(!back.energy.tracked && back.energy_residual_relative.is_nan());
     let _ = std::fs::remove_dir_all(&dir);
