@@ -21,7 +21,6 @@ use crate::vector::Vect;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 
 /// Cap on the cell count of the dense grid, per particle.
 pub const MAX_CELLS_PER_PARTICLE: usize = 8;
@@ -107,33 +106,23 @@ impl<const D: usize> NeighborList<D> {
     ) {
         let n = p.len();
         let carry_rolling = rolling.is_some() && self.rhist.len() == self.pi.len();
-        let mut old_r: HashMap<u64, Vector3<f64>> = HashMap::new();
-        if carry_rolling {
-            for k in 0..self.pi.len() {
-                let h = self.rhist[k];
-                if h != Vector3::zeros() {
-                    let a = p.id[self.pi[k] as usize] as u64;
-                    let b = p.id[self.pj[k] as usize] as u64;
-                    old_r.insert((a << 32) | b, h);
-                }
-            }
-        }
         // 1. Old histories by id pair.
-        let mut old: HashMap<u64, Vect<D>> = HashMap::new();
-        for k in 0..self.pi.len() {
-            let h = self.hist[k];
-            if h != Vect::<D>::zeros() {
-                let a = p.id[self.pi[k] as usize] as u64;
-                let b = p.id[self.pj[k] as usize] as u64;
-                old.insert((a << 32) | b, h);
-            }
-        }
-        // 2. Cells and the (cell, id) sort.
+        let old = OldHistories::collect(
+            &self.pi,
+            &self.pj,
+            &p.id,
+            &self.hist,
+            carry_rolling.then_some(&self.rhist[..]),
+        );
+        // 2. Cells and the (cell, id) sort (the keys are unique, so the order is that of any
+        // sort).
         let grid = Grid::new(&p.x, 2.0 * p.max_radius() + self.skin);
         let mut keys: Vec<(u64, u32)> = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
             .map(|k| (grid.cell_of(&p.x[k]) as u64, k as u32))
             .collect();
-        keys.sort_unstable_by_key(|&(c, k)| (c << 32) | p.id[k as usize] as u64);
+        keys.par_sort_unstable_by_key(|&(c, k)| (c << 32) | p.id[k as usize] as u64);
         let perm: Vec<u32> = keys.iter().map(|&(_, k)| k).collect();
         p.permute(&perm);
         if stride > 0 {
@@ -154,64 +143,68 @@ impl<const D: usize> NeighborList<D> {
         for c in 0..grid.n_cells {
             cell_start[c + 1] += cell_start[c];
         }
-        // 3. Pairs within R_i + R_j + skin, stored once with id[i] < id[j].
+        // 3. Pairs within R_i + R_j + skin, stored once, grouped by owner a (the first of the
+        // two in the arrays, ascending) and oriented by id (id[i] < id[j]). Found in parallel
+        // over fixed chunks of owners, concatenated in chunk order: the order of a serial scan.
         let skin = self.skin;
         let (x, r, id) = (&p.x, &p.radius, &p.id);
-        let per_particle: Vec<Vec<u32>> = (0..n)
+        const CHUNK: usize = 2048;
+        let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .map(|a| {
-                let mut out = Vec::new();
-                grid.for_neighbor_cells(cells[a], |c| {
-                    for b in cell_start[c]..cell_start[c + 1] {
-                        let b = b as usize;
-                        if b <= a {
-                            continue;
+            .map(|c| {
+                let mut out = Vec::with_capacity(8 * CHUNK);
+                for a in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    grid.for_neighbor_cells(cells[a], |cell| {
+                        for b in cell_start[cell]..cell_start[cell + 1] {
+                            let b = b as usize;
+                            if b <= a {
+                                continue;
+                            }
+                            let cut = r[a] + r[b] + skin;
+                            if (x[a] - x[b]).norm_squared() < cut * cut {
+                                out.push(if id[a] < id[b] {
+                                    (a as u32, b as u32)
+                                } else {
+                                    (b as u32, a as u32)
+                                });
+                            }
                         }
-                        let cut = r[a] + r[b] + skin;
-                        if (x[a] - x[b]).norm_squared() < cut * cut {
-                            out.push(b as u32);
-                        }
-                    }
-                });
+                    });
+                }
                 out
             })
             .collect();
-        let n_pairs: usize = per_particle.iter().map(Vec::len).sum();
+        let n_pairs: usize = chunks.iter().map(Vec::len).sum();
         self.pi.clear();
         self.pj.clear();
         self.pi.reserve(n_pairs);
         self.pj.reserve(n_pairs);
-        // Grouped by owner a (the first of the two in the arrays), oriented by id.
-        for (a, list) in per_particle.iter().enumerate() {
-            for &b in list {
-                let (i, j) = if id[a] < id[b as usize] {
-                    (a as u32, b)
-                } else {
-                    (b, a as u32)
-                };
+        for list in &chunks {
+            for &(i, j) in list {
                 self.pi.push(i);
                 self.pj.push(j);
             }
         }
+        drop(chunks);
         // 4. Histories back by id pair.
-        self.hist = (0..n_pairs)
-            .map(|k| {
-                let a = id[self.pi[k] as usize] as u64;
-                let b = id[self.pj[k] as usize] as u64;
-                old.get(&((a << 32) | b))
-                    .copied()
-                    .unwrap_or_else(Vect::<D>::zeros)
-            })
+        let (pi, pj) = (&self.pi, &self.pj);
+        let found: Vec<Option<u32>> = (0..n_pairs)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|k| old.find(id[pi[k] as usize], id[pj[k] as usize]))
+            .collect();
+        self.hist = found
+            .par_iter()
+            .with_min_len(4096)
+            .map(|f| f.map_or_else(Vect::<D>::zeros, |q| old.hist[q as usize]))
             .collect();
         self.rhist = if rolling.is_some() {
-            (0..n_pairs)
-                .map(|k| {
-                    let a = id[self.pi[k] as usize] as u64;
-                    let b = id[self.pj[k] as usize] as u64;
-                    old_r
-                        .get(&((a << 32) | b))
-                        .copied()
-                        .unwrap_or_else(Vector3::zeros)
+            found
+                .par_iter()
+                .with_min_len(4096)
+                .map(|f| match f {
+                    Some(q) if carry_rolling => old.rhist[*q as usize],
+                    _ => Vector3::zeros(),
                 })
                 .collect()
         } else {
@@ -298,6 +291,80 @@ impl<const D: usize> NeighborList<D> {
     }
 }
 
+/// The histories of a list about to be rebuilt, found by id pair: the pairs with a non-zero
+/// tangential or rolling history, grouped by their lower id (CSR), each with its partner's id.
+/// A history that compares equal to zero is kept as +0 (as a new contact starts).
+struct OldHistories<const D: usize> {
+    /// Pairs of lower id `a` are `start[a]..start[a + 1]`.
+    start: Vec<u32>,
+    /// The higher id of each kept pair.
+    partner: Vec<u32>,
+    hist: Vec<Vect<D>>,
+    /// Empty unless rolling histories are carried.
+    rhist: Vec<Vector3<f64>>,
+}
+
+impl<const D: usize> OldHistories<D> {
+    fn collect(
+        pi: &[u32],
+        pj: &[u32],
+        id: &[u32],
+        hist: &[Vect<D>],
+        rhist: Option<&[Vector3<f64>]>,
+    ) -> Self {
+        let zero_t = |k: usize| hist[k] == Vect::<D>::zeros();
+        let zero_r = |k: usize| rhist.is_none_or(|r| r[k] == Vector3::zeros());
+        let keep: Vec<u32> = (0..pi.len())
+            .filter(|&k| !(zero_t(k) && zero_r(k)))
+            .map(|k| k as u32)
+            .collect();
+        let ids = id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
+        let mut start = vec![0u32; ids + 1];
+        for &k in &keep {
+            start[id[pi[k as usize] as usize] as usize + 1] += 1;
+        }
+        for a in 0..ids {
+            start[a + 1] += start[a];
+        }
+        let mut fill = start.clone();
+        let m = keep.len();
+        let mut partner = vec![0u32; m];
+        let mut h = vec![Vect::<D>::zeros(); m];
+        let mut rh = vec![Vector3::zeros(); if rhist.is_some() { m } else { 0 }];
+        for &k in &keep {
+            let k = k as usize;
+            let a = id[pi[k] as usize] as usize;
+            let q = fill[a] as usize;
+            fill[a] += 1;
+            partner[q] = id[pj[k] as usize];
+            if !zero_t(k) {
+                h[q] = hist[k];
+            }
+            if let Some(r) = rhist {
+                if !zero_r(k) {
+                    rh[q] = r[k];
+                }
+            }
+        }
+        Self {
+            start,
+            partner,
+            hist: h,
+            rhist: rh,
+        }
+    }
+
+    /// The slot of the pair (a, b), a < b by id, if it had a history.
+    #[inline]
+    fn find(&self, a: u32, b: u32) -> Option<u32> {
+        let a = a as usize;
+        if a + 1 >= self.start.len() {
+            return None;
+        }
+        (self.start[a]..self.start[a + 1]).find(|&q| self.partner[q as usize] == b)
+    }
+}
+
 /// Whether a particle now at `x` moved beyond the limit `lim` ([`NeighborList::moved_limit`])
 /// from `x_build`.
 #[inline(always)]
@@ -323,13 +390,17 @@ fn span(pi: &[u32], pj: &[u32]) -> usize {
 }
 
 /// Reorders per-particle rows of `stride` values so that new row k holds old row `perm[k]`.
-fn permute_rows<T: Copy>(rows: &mut Vec<T>, perm: &[u32], stride: usize) {
+fn permute_rows<T: Copy + Send + Sync>(rows: &mut Vec<T>, perm: &[u32], stride: usize) {
     let old = std::mem::take(rows);
-    rows.reserve(old.len());
-    for &k in perm {
-        let k = k as usize;
-        rows.extend_from_slice(&old[k * stride..(k + 1) * stride]);
-    }
+    *rows = perm
+        .par_iter()
+        .with_min_len(4096)
+        .flat_map_iter(|&k| {
+            old[k as usize * stride..(k as usize + 1) * stride]
+                .iter()
+                .copied()
+        })
+        .collect();
 }
 
 /// A dense grid of cubic cells over the particles' bounding box.

@@ -6,6 +6,7 @@
 
 use crate::vector::Vect;
 use nalgebra::Vector3;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The particles of one (sub-)domain.
@@ -54,9 +55,13 @@ impl<const D: usize> Particles<D> {
 
     /// Reorders every array so that new index k holds old index `perm[k]`.
     pub fn permute(&mut self, perm: &[u32]) {
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {
+        fn apply<T: Copy + Send + Sync>(v: &mut Vec<T>, perm: &[u32]) {
             let old = std::mem::take(v);
-            *v = perm.iter().map(|&k| old[k as usize]).collect();
+            *v = perm
+                .par_iter()
+                .with_min_len(4096)
+                .map(|&k| old[k as usize])
+                .collect();
         }
         apply(&mut self.id, perm);
         apply(&mut self.x, perm);

@@ -563,9 +563,14 @@ impl<const D: usize> Simulation<D> {
                 &x[i], &x[j], &v[i], &v[j], &omega[i], &omega[j], ri, rj, mass[i], mass[j],
             ) {
                 None => {
-                    *h = Vect::<D>::zeros();
+                    // Out of contact: the histories reset, written only when not +0 already
+                    // (most listed pairs out of contact stay so, and rewriting their zeros
+                    // would dirty their cache lines every step).
+                    if h.iter().any(|c| c.to_bits() != 0) {
+                        *h = Vect::<D>::zeros();
+                    }
                     *touch = 0;
-                    if R::HISTORY {
+                    if R::HISTORY && rh.iter().any(|c| c.to_bits() != 0) {
                         *rh = Vector3::zeros();
                     }
                 }
