@@ -402,10 +402,7 @@ fn column_rows(
     let (settled, _, _) = prepare::<3>(&prep, &prep_text, &path, true)?;
     let run_scene = Scene::parse(&run_text, &path)?;
     let built = run_scene.build::<3>(&run_text, &path)?;
-    let mut base = Simulation::new(built.config.clone(), settled.particles, built.walls.clone())?;
-    base.wall_hist = settled.wall_hist;
-    base.wall_rhist = settled.wall_rhist;
-    base.neighbors = settled.neighbors;
+    let base = column::released(settled, &built)?;
     let dom = &run_scene.domain;
     let c = |v: &[crate::units::Length]| [v[0].0, v[1].0, v[2].0];
     let n = base.particles.len();

@@ -523,6 +523,19 @@ fn sample(sim: &Simulation<3>, axis: [f64; 2], d: f64, g: f64) -> (ColumnSample,
     )
 }
 
+/// The run's start: the settled packing (particles, wall histories, list with its histories)
+/// under the run scene's settings and walls (`built`, whose tube is removed at t = 0).
+pub fn released(
+    settled: Simulation<3>,
+    built: &crate::scene::Built<3>,
+) -> anyhow::Result<Simulation<3>> {
+    let mut sim = Simulation::new(built.config.clone(), settled.particles, built.walls.clone())?;
+    sim.wall_hist = settled.wall_hist;
+    sim.wall_rhist = settled.wall_rhist;
+    sim.neighbors = settled.neighbors;
+    Ok(sim)
+}
+
 /// Runs one column (or loads it from the cache unless `fresh`), writing its VTK series under
 /// `out_dir/<name>/`.
 pub fn run_one(
@@ -562,10 +575,7 @@ pub fn run_texts(
     for w in &built.warnings {
         eprintln!("warning ({}): {w}", spec.name());
     }
-    let mut sim = Simulation::new(built.config.clone(), settled.particles, built.walls.clone())?;
-    sim.wall_hist = settled.wall_hist;
-    sim.wall_rhist = settled.wall_rhist;
-    sim.neighbors = settled.neighbors;
+    let mut sim = released(settled, &built)?;
     sim.setup();
     let g = built.g;
     let n = sim.particles.len();
