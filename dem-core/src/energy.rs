@@ -16,7 +16,7 @@
 //! residual = mechanical(t) − mechanical(0) + Σ work out − work in: it closes to the time
 //! discretisation error (O(dt²)), which is what the budget is for.
 //!
-//! Booking the works costs about a tenth of a step (the pair kernel keeps three more vectors
+//! Booking the works costs 10–20 % of a step (the pair kernel keeps three more vectors
 //! per contact, the particle kernel sums them and takes five dot products). A run that does
 //! not need the check turns it off (`SimConfig::energy_budget = false`, scene key
 //! `[run] energy_budget`): the trajectory is bit-identical, and the budget then says it was

@@ -460,7 +460,7 @@ pub struct Run {
     #[serde(default)]
     pub force_dt: bool,
     /// Book the energy budget's works every step (default true). `false` for throughput runs
-    /// that do not need the check: the trajectory is bit-identical, the step about a tenth
+    /// that do not need the check: the trajectory is bit-identical, the step 10–20 %
     /// cheaper, and the summary says the budget was not tracked.
     #[serde(default = "yes")]
     pub energy_budget: bool,
