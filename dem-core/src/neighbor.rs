@@ -202,9 +202,10 @@ impl<const D: usize> NeighborList<D> {
             found
                 .par_iter()
                 .with_min_len(4096)
-                .map(|f| match f {
-                    Some(q) if carry_rolling => old.rhist[*q as usize],
-                    _ => Vector3::zeros(),
+                // Empty when the rolling histories were not carried: then all start at zero.
+                .map(|f| {
+                    f.and_then(|q| old.rhist.get(q as usize).copied())
+                        .unwrap_or_else(Vector3::zeros)
                 })
                 .collect()
         } else {

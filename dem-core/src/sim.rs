@@ -563,15 +563,10 @@ impl<const D: usize> Simulation<D> {
                 &x[i], &x[j], &v[i], &v[j], &omega[i], &omega[j], ri, rj, mass[i], mass[j],
             ) {
                 None => {
-                    // Out of contact: the histories reset, written only when not +0 already
-                    // (most listed pairs out of contact stay so, and rewriting their zeros
-                    // would dirty their cache lines every step).
-                    if h.iter().any(|c| c.to_bits() != 0) {
-                        *h = Vect::<D>::zeros();
-                    }
+                    reset_history(h);
                     *touch = 0;
-                    if R::HISTORY && rh.iter().any(|c| c.to_bits() != 0) {
-                        *rh = Vector3::zeros();
+                    if R::HISTORY {
+                        reset_history(rh);
                     }
                 }
                 Some(g) => {
@@ -845,18 +840,17 @@ impl<const D: usize> Simulation<D> {
         e.work = self.work;
         e.mechanical =
             e.kinetic_translational + e.kinetic_rotational + e.gravitational + e.elastic_normal;
-        if !self.config.energy_budget {
-            // The works were not booked: what depends on them is not a number, not a zero.
-            e.tracked = false;
-            e.initial_mechanical = self.initial_energy.map_or(e.mechanical, |(m0, _)| m0);
-            e.dissipated_tangential = f64::NAN;
-            e.residual = f64::NAN;
-            return e;
-        }
         let (m0, t0) = self
             .initial_energy
             .unwrap_or((e.mechanical, e.elastic_tangential));
         e.initial_mechanical = m0;
+        if !self.config.energy_budget {
+            // The works were not booked: what depends on them is not a number, not a zero.
+            e.tracked = false;
+            e.dissipated_tangential = f64::NAN;
+            e.residual = f64::NAN;
+            return e;
+        }
         e.dissipated_tangential = e.work.tangential - (e.elastic_tangential - t0);
         let w = &e.work;
         e.residual = e.mechanical - m0 + w.normal_damping + w.tangential + w.drag + w.cohesion
@@ -1206,13 +1200,9 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
             None
         };
         let Some((wc, g)) = contact else {
-            // Reset the history, writing only when it is not +0 already: most particles touch
-            // no wall, and rewriting their zeros would stream the whole array through memory.
-            if h.iter().any(|c| c.to_bits() != 0) {
-                *h = Vect::<D>::zeros();
-            }
-            if R::HISTORY && rh.iter().any(|c| c.to_bits() != 0) {
-                *rh = Vector3::zeros();
+            reset_history(h);
+            if R::HISTORY {
+                reset_history(rh);
             }
             continue;
         };
@@ -1254,6 +1244,16 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
         ft,
         fc,
         wall_in,
+    }
+}
+
+/// Resets the history of a contact that is out of contact to +0, writing only when it is not
+/// +0 already: most listed pairs and most particle–wall rows stay out of contact, and
+/// rewriting their zeros every step would stream those arrays through memory.
+#[inline(always)]
+fn reset_history<const K: usize>(h: &mut Vect<K>) {
+    if h.iter().any(|c| c.to_bits() != 0) {
+        *h = Vect::<K>::zeros();
     }
 }
 
