@@ -223,6 +223,8 @@ fn time_rows<const D: usize>(
     };
     let mut single: Vec<Option<f64>> = vec![None; budgets.len()];
     let mut single_peer: Option<f64> = None;
+    // Contacts at the first and the last timed step of the first geoflow run.
+    let mut contacts: Option<(Contacts, Contacts)> = None;
     for &t in counts {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
@@ -240,12 +242,17 @@ fn time_rows<const D: usize>(
                     pool.install(|| -> anyhow::Result<(f64, f64, u64)> {
                         sim.setup();
                         sim.run(10)?; // warm-up: first list build and allocations
+                        let c0 = contacts.is_none().then(|| Contacts::of(&sim));
                         let b0 = sim.neighbors.builds;
                         let s0 = sim.neighbors.search_seconds;
                         let start = Instant::now();
                         sim.run(steps)?;
+                        let elapsed = start.elapsed().as_secs_f64();
+                        if let Some(c0) = c0 {
+                            contacts = Some((c0, Contacts::of(&sim)));
+                        }
                         Ok((
-                            start.elapsed().as_secs_f64(),
+                            elapsed,
                             sim.neighbors.search_seconds - s0,
                             sim.neighbors.builds - b0,
                         ))
@@ -343,7 +350,48 @@ fn time_rows<const D: usize>(
         }
     }
     let _ = std::fs::remove_dir_all(&tmp);
+    if let Some((c0, c1)) = contacts {
+        notes.push(format!(
+            "{label}: contacts per particle (coordination number) {:.2} at the first timed step, {:.2} at the last; {:.0} % and {:.0} % of the {:.2} and {:.2} listed pairs per particle. The rates depend on it: a listed pair in contact costs the whole contact law, one out of contact a distance test.",
+            c0.coordination, c1.coordination, 100.0 * c0.fraction, 100.0 * c1.fraction, c0.listed, c1.listed
+        ));
+    }
     Ok(all)
+}
+
+/// How much contact a DEM state has: the work per particle-step depends on it.
+#[derive(Clone, Copy, Debug)]
+struct Contacts {
+    /// Contacts per particle, each pair counted for both (the coordination number).
+    coordination: f64,
+    /// Pairs of the neighbour list per particle (each pair once).
+    listed: f64,
+    /// Fraction of the listed pairs in contact.
+    fraction: f64,
+}
+
+impl Contacts {
+    /// Counts the listed pairs in contact (centre distance below the sum of the radii, the
+    /// contact law's test).
+    fn of<const D: usize>(sim: &Simulation<D>) -> Self {
+        let (pi, pj) = (&sim.neighbors.pi, &sim.neighbors.pj);
+        let (x, r) = (&sim.particles.x, &sim.particles.radius);
+        let touching = pi
+            .iter()
+            .zip(pj)
+            .filter(|&(&i, &j)| {
+                let (i, j) = (i as usize, j as usize);
+                let s = r[i] + r[j];
+                (x[i] - x[j]).norm_squared() < s * s
+            })
+            .count();
+        let n = sim.particles.len().max(1) as f64;
+        Self {
+            coordination: 2.0 * touching as f64 / n,
+            listed: pi.len() as f64 / n,
+            fraction: touching as f64 / pi.len().max(1) as f64,
+        }
+    }
 }
 
 /// Rows of a column workload: the settled packing of `harness column` at `size` (first seed,
@@ -715,4 +763,33 @@ pub fn suite(
     }
     let title = format!("Workloads of `data/benchmarks/bench.toml`:\n\n{list}\n");
     finish(&title, &table, &notes, &ratios, report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem_core::{Particles, SimConfig, Vect};
+
+    /// Three 1 mm spheres on a line: the first two overlap by 0.1 mm, the third is 0.6 mm
+    /// from the second (listed: the cutoff is 2R + skin = 3 mm), and 4.5 mm from the first
+    /// (not listed). So 1 contact, 2 listed pairs: coordination 2/3, half the pairs touching.
+    /// No time step is taken.
+    #[test]
+    fn contacts_count_the_listed_pairs_in_contact() {
+        let mut p = Particles::<3>::default();
+        for x in [0.0, 1.9e-3, 4.5e-3] {
+            p.push(Vect::<3>::new(x, 0.0, 0.0), 1.0e-3, 2650.0);
+        }
+        let cfg = SimConfig {
+            skin: 1.0e-3,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(cfg, p, vec![]).unwrap();
+        sim.setup();
+        let c = Contacts::of(&sim);
+        assert_eq!(sim.neighbors.pi.len(), 2);
+        assert!((c.coordination - 2.0 / 3.0).abs() < 1e-12);
+        assert!((c.listed - 2.0 / 3.0).abs() < 1e-12);
+        assert!((c.fraction - 0.5).abs() < 1e-12);
+    }
 }
