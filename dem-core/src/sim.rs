@@ -860,6 +860,21 @@ impl<const D: usize> Simulation<D> {
         e
     }
 
+    /// Overlap δ = R_i + R_j − |x_i − x_j| of listed pair k (> 0 in contact).
+    fn pair_overlap(&self, k: usize) -> f64 {
+        let (p, nl) = (&self.particles, &self.neighbors);
+        let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
+        p.radius[i] + p.radius[j] - (p.x[i] - p.x[j]).norm()
+    }
+
+    /// Number of listed pairs in contact (a particle-step's cost depends on it: `harness bench`
+    /// reports it).
+    pub fn pairs_in_contact(&self) -> usize {
+        (0..self.neighbors.pi.len())
+            .filter(|&k| self.pair_overlap(k) > 0.0)
+            .count()
+    }
+
     /// Largest and mean overlap δ/R over the touching pairs and wall contacts.
     pub fn overlap_stats(&self) -> (f64, f64) {
         let p = &self.particles;
@@ -867,7 +882,7 @@ impl<const D: usize> Simulation<D> {
         let (mut max, mut sum, mut count) = (0.0f64, 0.0, 0usize);
         for k in 0..nl.pi.len() {
             let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
-            let delta = p.radius[i] + p.radius[j] - (p.x[i] - p.x[j]).norm();
+            let delta = self.pair_overlap(k);
             if delta > 0.0 {
                 let ratio = delta / p.radius[i].min(p.radius[j]);
                 max = max.max(ratio);

@@ -371,25 +371,15 @@ struct Contacts {
 }
 
 impl Contacts {
-    /// Counts the listed pairs in contact (centre distance below the sum of the radii, the
-    /// contact law's test).
+    /// Counts the listed pairs in contact ([`Simulation::pairs_in_contact`]).
     fn of<const D: usize>(sim: &Simulation<D>) -> Self {
-        let (pi, pj) = (&sim.neighbors.pi, &sim.neighbors.pj);
-        let (x, r) = (&sim.particles.x, &sim.particles.radius);
-        let touching = pi
-            .iter()
-            .zip(pj)
-            .filter(|&(&i, &j)| {
-                let (i, j) = (i as usize, j as usize);
-                let s = r[i] + r[j];
-                (x[i] - x[j]).norm_squared() < s * s
-            })
-            .count();
+        let pairs = sim.neighbors.pi.len();
+        let touching = sim.pairs_in_contact();
         let n = sim.particles.len().max(1) as f64;
         Self {
             coordination: 2.0 * touching as f64 / n,
-            listed: pi.len() as f64 / n,
-            fraction: touching as f64 / pi.len().max(1) as f64,
+            listed: pairs as f64 / n,
+            fraction: touching as f64 / pairs.max(1) as f64,
         }
     }
 }
