@@ -31,6 +31,15 @@ pub struct Plan {
     pub interior: Vec<usize>,
     /// The rest of each range, summed after all pairs (sorted, disjoint).
     pub bands: Vec<(usize, usize)>,
+    /// Per range: the length − 1 of its ring (a power of two less one, used as a mask): the
+    /// most pairs, from the first that a block's particles read to the last the block owns;
+    /// `usize::MAX` for no ring (the results go to the full list).
+    pub ring_mask: Vec<usize>,
+    /// Per range: its pairs before `head[t]` and from `tail[t]` on (list indices) may be read by
+    /// a band, after every pair is done, so they are kept in the full list as well as the ring.
+    pub head: Vec<usize>,
+    /// See `head`.
+    pub tail: Vec<usize>,
 }
 
 impl Plan {
@@ -65,6 +74,9 @@ impl Plan {
         self.pairs.push(np);
         self.interior.clear();
         self.bands.clear();
+        self.ring_mask.clear();
+        self.head.clear();
+        self.tail.clear();
         for t in 0..tasks {
             let (a0, a1) = (self.parts[t], self.parts[t + 1]);
             let lo = if a0 == 0 { 0 } else { (a0 + span).min(a1) };
@@ -72,6 +84,33 @@ impl Plan {
             if a0 < lo {
                 self.bands.push((a0, lo));
             }
+            // A band particle a reads pairs owned from a − span to a: the first pairs of its
+            // own range (owners before `lo`) and the last of earlier ranges (owners from
+            // a1 − span on).
+            self.head.push(first_owned_by(lo));
+            let last = t + 1 == tasks;
+            self.tail.push(if last {
+                self.pairs[t + 1]
+            } else {
+                first_owned_by(a1.saturating_sub(span).max(a0))
+            });
+            // The walk sums a block's particles [e, e2) once the pairs it owns are done; they
+            // read pairs owned from e − span on (never before a0, nor before `lo`, where the
+            // walk starts summing).
+            let mut need = 1;
+            let mut e = a0;
+            while e < a1 {
+                let e2 = (e + BLOCK).min(a1);
+                if e2 > lo {
+                    let from = e.saturating_sub(span).max(a0);
+                    need = need.max(first_owned_by(e2) - first_owned_by(from));
+                }
+                e = e2;
+            }
+            // No ring when it would be no smaller than the range's part of the list.
+            let ring = need.next_power_of_two();
+            let off = ring >= self.pairs[t + 1] - self.pairs[t];
+            self.ring_mask.push(if off { usize::MAX } else { ring - 1 });
         }
     }
 
@@ -106,26 +145,29 @@ pub trait Split: Sized + Send {
     fn split_at(self, at: usize) -> (Self, Self);
 }
 
-/// Calls `leaf(t, pairs of range t, particles of range t)` for the ranges `t0..t1` of `plan`
-/// in parallel; `pairs` and `parts` cover exactly those ranges.
-pub fn for_ranges<P: Split, Q: Split, F: Fn(usize, P, Q) + Sync>(
+/// Calls `leaf(t, pairs of range t, particles of range t, storage of task t)` for the ranges
+/// `t0..t1` of `plan` in parallel; `pairs` and `parts` cover exactly those ranges, `own` has
+/// one item per range.
+pub fn for_ranges<P: Split, Q: Split, O: Send, F: Fn(usize, P, Q, &mut O) + Sync>(
     plan: &Plan,
     t0: usize,
     t1: usize,
     pairs: P,
     parts: Q,
+    own: &mut [O],
     leaf: &F,
 ) {
     if t1 - t0 <= 1 {
-        leaf(t0, pairs, parts);
+        leaf(t0, pairs, parts, &mut own[0]);
         return;
     }
     let tm = (t0 + t1) / 2;
     let (pl, pr) = pairs.split_at(plan.pairs[tm] - plan.pairs[t0]);
     let (ql, qr) = parts.split_at(plan.parts[tm] - plan.parts[t0]);
+    let (ol, or) = own.split_at_mut(tm - t0);
     rayon::join(
-        || for_ranges(plan, t0, tm, pl, ql, leaf),
-        || for_ranges(plan, tm, t1, pr, qr, leaf),
+        || for_ranges(plan, t0, tm, pl, ql, ol, leaf),
+        || for_ranges(plan, tm, t1, pr, qr, or, leaf),
     );
 }
 

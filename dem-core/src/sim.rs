@@ -21,6 +21,7 @@
 //! type (`dispatch` → `with_rolling` → `with_normal` → `with_damping` → `with_effects`), so a
 //! model the scene did not select is not in the loop and no function lists the combinations.
 
+use crate::contact::batch::{self, Batch, LANES};
 use crate::contact::hertz::Hertz;
 use crate::contact::hooke::Hooke;
 use crate::contact::normal::{NormalLaw, NormalModel};
@@ -45,6 +46,15 @@ use serde::{Deserialize, Serialize};
 
 /// Minimum number of items a rayon task handles (keeps the task overhead small).
 const MIN_LEN: usize = 512;
+
+/// The fraction of listed pairs in contact (at the previous evaluation) from which the force
+/// pass takes its dense-contact form: the pair kernel in batches ([`contact::batch`]) and a
+/// gather that weights pairs out of contact by 0 instead of skipping them with a branch
+/// (`GatherIn::skip_untouched`). Both forms give the same bits; only their speed differs.
+/// Measured with `harness bench` on a 2-core Xeon: with a third of the pairs in contact (the
+/// resting 50k packing) the sparse form is 5–15 % faster; with 57 % (the paper column) the
+/// dense form is 15–25 % faster.
+const DENSE: f64 = 0.45;
 
 /// Numerical and physical settings of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,6 +167,32 @@ struct Scratch<const D: usize> {
     part_roll: Vec<f64>,
     /// The split of the evaluation into tasks (reused storage).
     plan: Plan,
+    /// One ring of recent pair results per task ([`crate::schedule`]).
+    rings: Vec<Ring<D>>,
+    /// Pairs in contact at the previous evaluation (it picks the gather's form).
+    touching: f64,
+}
+
+/// Where a task's pair results go: its ring, or the full list.
+struct Res<'a, const D: usize> {
+    out: &'a mut [PairOut<D>],
+    parts: &'a mut [PairParts<D>],
+    roll: &'a mut [Vector3<f64>],
+}
+
+/// The results of a task's most recent pairs, pair q of the task at `q & mask`: they are read
+/// back by the particles of the next blocks while still in cache, instead of streaming a
+/// result per pair of the whole list through memory. Pairs a band reads after the walk are
+/// copied to the full list as well.
+#[derive(Clone, Debug, Default)]
+struct Ring<const D: usize> {
+    /// Pairs of the task in contact at this evaluation.
+    touching: usize,
+    out: Vec<PairOut<D>>,
+    /// Empty when the energy budget is not tracked.
+    parts: Vec<PairParts<D>>,
+    /// Empty without a rolling model.
+    roll: Vec<Vector3<f64>>,
 }
 
 /// A DEM simulation in D dimensions.
@@ -533,7 +569,24 @@ impl<const D: usize> Simulation<D> {
         let nl = &mut self.neighbors;
         let (pi, pj) = (&nl.pi, &nl.pj);
         let owner = |k: usize| owner(pi, pj, k);
+        // Sparse contact (see DENSE): the scalar pair kernel and the gather that skips pairs out
+        // of contact; dense: the batched kernel and the weighted gather.
+        let sparse = s.touching < DENSE * np as f64;
         s.plan.build(owner, np, n, tasks, span);
+        if sparse {
+            // Measured: with sparse contact the ring does not pay for its copies.
+            s.plan.ring_mask.fill(usize::MAX);
+        }
+        s.rings.resize_with(tasks, Ring::default);
+        for (t, ring) in s.rings.iter_mut().enumerate() {
+            let len = s.plan.ring_mask[t].wrapping_add(1);
+            ring.out.resize(len, PairOut::ZERO);
+            ring.parts
+                .resize(if budget { len } else { 0 }, PairParts::ZERO);
+            if R::ACTIVE {
+                ring.roll.resize(len, Vector3::zeros());
+            }
+        }
         let plan = &s.plan;
         let Particles {
             x,
@@ -599,6 +652,84 @@ impl<const D: usize> Simulation<D> {
                 }
             }
         };
+        // The pair kernel in batches ([`contact::batch`]): the touching pairs of `k..k2` (list
+        // indices; `k0` is the first pair of `pm`) are gathered LANES at a time, evaluated in
+        // structure-of-arrays form and scattered back, with the same bits as `pair_kernel`.
+        // Not for rolling models, whose per-contact torque state stays in `pair_kernel`.
+        let batch_pairs = |bt: &mut Batch<D>,
+                           touch: &mut [u8],
+                           hist: &mut [Vect<D>],
+                           res: &mut Res<'_, D>,
+                           mask: usize,
+                           k: usize,
+                           k2: usize,
+                           k0: usize|
+         -> usize {
+            let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], res: &mut Res<'_, D>| {
+                batch::eval(bt, &cp, &slots, dt, update);
+                for l in 0..bt.len {
+                    let q = bt.slot[l] as usize;
+                    let w = q & mask;
+                    res.out[w] = PairOut {
+                        force: Vect::<D>::from_fn(|c, _| bt.force[c][l]),
+                        cross: Vector3::from_fn(|c, _| bt.cross[c][l]),
+                    };
+                    if let Some(parts) = res.parts.get_mut(w) {
+                        *parts = PairParts {
+                            damping: Vect::<D>::from_fn(|c, _| bt.damping[c][l]),
+                            tangential: Vect::<D>::from_fn(|c, _| bt.tangential[c][l]),
+                            cohesion: Vect::<D>::from_fn(|c, _| bt.cohesion[c][l]),
+                        };
+                    }
+                    hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
+                }
+                bt.len = 0;
+            };
+            let mut touching = 0;
+            for kk in k..k2 {
+                let q = kk - k0;
+                let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                // Geometry::pair's test, on the same values.
+                let del = x[i] - x[j];
+                let rsq = del.norm_squared();
+                let radsum = radius[i] + radius[j];
+                // Not `rsq < radsum²`: a NaN goes on to the law, as in Geometry::pair.
+                let hit = !matches!(
+                    rsq.partial_cmp(&(radsum * radsum)),
+                    Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
+                );
+                touch[q] = hit as u8;
+                touching += hit as usize;
+                if !hit {
+                    reset_history(&mut hist[q]);
+                    continue;
+                }
+                let l = bt.len;
+                bt.slot[l] = q as u32;
+                bt.rsq[l] = rsq;
+                let vr = v[i] - v[j];
+                let h = &hist[q];
+                for c in 0..D {
+                    bt.del[c][l] = del[c];
+                    bt.vr[c][l] = vr[c];
+                    bt.s[c][l] = h[c];
+                }
+                for c in 0..3 {
+                    bt.wi[c][l] = omega[i][c];
+                    bt.wj[c][l] = omega[j][c];
+                }
+                (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
+                (bt.mi[l], bt.mj[l]) = (mass[i], mass[j]);
+                bt.len += 1;
+                if bt.len == LANES {
+                    flush(bt, hist, res);
+                }
+            }
+            if bt.len > 0 {
+                flush(bt, hist, res);
+            }
+            touching
+        };
         let gather = GatherIn {
             entries: &nl.entries,
             offsets: &nl.offsets,
@@ -613,6 +744,7 @@ impl<const D: usize> Simulation<D> {
             mass,
             update,
             budget,
+            skip_untouched: sparse,
         };
         let part_kernel =
             |a: usize, view: &PairsView<'_, D>, out: &mut PartsMut<'_, D>, q: usize| {
@@ -671,47 +803,94 @@ impl<const D: usize> Simulation<D> {
             };
         // Phase 1: each range walks its particles block by block: the pairs the block owns, then
         // the block's interior particles, whose pairs are all done.
-        let walk = |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>| {
+        let walk = |task: usize,
+                    pm: PairsMut<'_, D>,
+                    mut po: PartsMut<'_, D>,
+                    ring: &mut Ring<D>| {
             let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
             let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
             let (mut e, mut k, mut g) = (a0, k0, plan.interior[task]);
+            let mask = plan.ring_mask[task];
+            // Pairs a band reads (list indices outside head..tail) also go to the full list.
+            let (head, tail) = (plan.head[task] - k0, plan.tail[task] - k0);
+            let PairsMut {
+                out,
+                parts,
+                touch,
+                roll,
+                hist,
+                rhist,
+            } = pm;
+            // The pair results go to the ring, or straight to the full list when the ring
+            // would be no smaller (mask = usize::MAX).
+            let (mut res, mut keep) = if mask == usize::MAX {
+                (Res { out, parts, roll }, None)
+            } else {
+                let r = Res {
+                    out: &mut ring.out[..],
+                    parts: &mut ring.parts[..],
+                    roll: &mut ring.roll[..],
+                };
+                (r, Some(Res { out, parts, roll }))
+            };
             let (mut no_roll, mut no_rh) = (Vector3::zeros(), Vector3::zeros());
+            let mut bt = Batch::<D>::default();
+            let mut touching = 0;
             while e < a1 {
                 let e2 = (e + BLOCK).min(a1);
                 let k2 = Plan::first_owned(owner, k, k1, e2);
-                for kk in k..k2 {
+                if !R::ACTIVE && !sparse {
+                    touching += batch_pairs(&mut bt, touch, hist, &mut res, mask, k, k2, k0);
+                }
+                for kk in (k..k2).filter(|_| R::ACTIVE || sparse) {
                     let q = kk - k0;
+                    let w = q & mask;
                     let roll = if R::ACTIVE {
-                        &mut pm.roll[q]
+                        &mut res.roll[w]
                     } else {
                         &mut no_roll
                     };
                     let rh = if R::HISTORY {
-                        &mut pm.rhist[q]
+                        &mut rhist[q]
                     } else {
                         &mut no_rh
                     };
                     pair_kernel(
-                        &mut pm.out[q],
-                        pm.parts.get_mut(q),
-                        &mut pm.touch[q],
+                        &mut res.out[w],
+                        res.parts.get_mut(w),
+                        &mut touch[q],
                         roll,
-                        &mut pm.hist[q],
+                        &mut hist[q],
                         rh,
                         pi[kk] as usize,
                         pj[kk] as usize,
                     );
+                    touching += touch[q] as usize;
+                }
+                // Keep what a band will read.
+                if let Some(full) = keep.as_mut() {
+                    for q in (k - k0..head.min(k2 - k0)).chain(tail.max(k - k0)..k2 - k0) {
+                        let w = q & mask;
+                        full.out[q] = res.out[w];
+                        if let (Some(to), Some(from)) = (full.parts.get_mut(q), res.parts.get(w)) {
+                            *to = *from;
+                        }
+                        if R::ACTIVE {
+                            full.roll[q] = res.roll[w];
+                        }
+                    }
                 }
                 k = k2;
                 e = e2;
                 // Every particle before e now has all its pairs done.
                 if g < e {
                     let view = PairsView {
-                        out: pm.out,
-                        parts: pm.parts,
-                        touch: pm.touch,
-                        roll: pm.roll,
+                        out: res.out,
+                        parts: res.parts,
+                        touch,
+                        roll: res.roll,
                         base: k0,
+                        mask,
                     };
                     while g < e {
                         part_kernel(g, &view, &mut po, g - a0);
@@ -719,6 +898,7 @@ impl<const D: usize> Simulation<D> {
                     }
                 }
             }
+            ring.touching = touching;
         };
         let rhist: &mut [Vector3<f64>] = if R::HISTORY { &mut nl.rhist } else { &mut [] };
         let pairs = PairsMut {
@@ -742,7 +922,16 @@ impl<const D: usize> Simulation<D> {
             proll: if R::ACTIVE { &mut s.part_roll } else { &mut [] },
             stride,
         };
-        schedule::for_ranges(plan, 0, plan.tasks(), pairs, parts.reborrow(), &walk);
+        schedule::for_ranges(
+            plan,
+            0,
+            plan.tasks(),
+            pairs,
+            parts.reborrow(),
+            &mut s.rings,
+            &walk,
+        );
+        s.touching = s.rings.iter().map(|r| r.touching as f64).sum();
         // Phase 2: the bands, whose partners may lie in another range, now that every pair is
         // done.
         let view = PairsView {
@@ -751,6 +940,7 @@ impl<const D: usize> Simulation<D> {
             touch: &s.touch,
             roll: &s.pair_roll,
             base: 0,
+            mask: usize::MAX,
         };
         let band = |a0: usize, mut po: PartsMut<'_, D>| {
             for q in 0..po.f.len() {
@@ -1011,6 +1201,10 @@ struct GatherIn<'a, const D: usize> {
     update: bool,
     /// Whether the energy budget is tracked (the force parts and the wall power summed).
     budget: bool,
+    /// Skip the pairs out of contact with a branch instead of weighting them by 0: cheaper
+    /// when most listed pairs are out of contact (the branch is then mostly predicted, and
+    /// their results need not be loaded). Either way gives the same bits.
+    skip_untouched: bool,
 }
 
 /// The pair results a particle kernel reads: pairs `base..base + out.len()` of the list.
@@ -1021,7 +1215,10 @@ struct PairsView<'a, const D: usize> {
     touch: &'a [u8],
     /// Empty without a rolling model.
     roll: &'a [Vector3<f64>],
+    /// Pair k's touch flag is `touch[k - base]`, its results `out[(k - base) & mask]` (the
+    /// walk's ring, or the full list with mask = usize::MAX).
     base: usize,
+    mask: usize,
 }
 
 /// Per-pair storage of a contiguous run of pairs (the unused rolling arrays empty).
@@ -1165,37 +1362,65 @@ fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLa
     let mut fc = Vect::<D>::zeros();
     // Rolling torque on this particle (only with a rolling model).
     let mut troll = Vector3::zeros();
-    for &e in &gi.entries[gi.offsets[a] as usize..gi.offsets[a + 1] as usize] {
-        let k = (e & !J_ROLE) as usize - pv.base;
-        // A pair out of contact adds nothing (its PairOut is stale, not zero).
-        if pv.touch[k] == 0 {
-            continue;
+    let pairs = &gi.entries[gi.offsets[a] as usize..gi.offsets[a + 1] as usize];
+    if gi.skip_untouched {
+        for &e in pairs {
+            let k = (e & !J_ROLE) as usize - pv.base;
+            // A pair out of contact adds nothing (its PairOut is stale, not zero).
+            if pv.touch[k] == 0 {
+                continue;
+            }
+            let k = k & pv.mask;
+            let o = &pv.out[k];
+            if e & J_ROLE != 0 {
+                f -= o.force;
+                if R::ACTIVE {
+                    troll += pv.roll[k];
+                }
+                if gi.budget {
+                    let b = &pv.parts[k];
+                    fd -= b.damping;
+                    ft -= b.tangential;
+                    fc -= b.cohesion;
+                }
+            } else {
+                f += o.force;
+                if R::ACTIVE {
+                    troll -= pv.roll[k];
+                }
+                if gi.budget {
+                    let b = &pv.parts[k];
+                    fd += b.damping;
+                    ft += b.tangential;
+                    fc += b.cohesion;
+                }
+            }
+            cross += o.cross;
         }
-        let o = &pv.out[k];
-        if e & J_ROLE != 0 {
-            f -= o.force;
+    } else {
+        // Branch-free, the same sums: the partner's side weighted by −1 (f + (−1)·x is f − x
+        // exactly), a pair out of contact by 0 (its results are stale but finite, and ±0 added
+        // to a sum that starts at +0 changes no bit). In a dense packing the roles and the
+        // touching pattern are data-dependent branches that a CPU mispredicts; the stale
+        // results come from the ring, in cache.
+        for &e in pairs {
+            let k = (e & !J_ROLE) as usize - pv.base;
+            let on = f64::from(pv.touch[k]);
+            let sgn = if e & J_ROLE != 0 { -on } else { on };
+            let k = k & pv.mask;
+            let o = &pv.out[k];
+            f += o.force * sgn;
+            cross += o.cross * on;
             if R::ACTIVE {
-                troll += pv.roll[k];
+                troll -= pv.roll[k] * sgn;
             }
             if gi.budget {
                 let b = &pv.parts[k];
-                fd -= b.damping;
-                ft -= b.tangential;
-                fc -= b.cohesion;
-            }
-        } else {
-            f += o.force;
-            if R::ACTIVE {
-                troll -= pv.roll[k];
-            }
-            if gi.budget {
-                let b = &pv.parts[k];
-                fd += b.damping;
-                ft += b.tangential;
-                fc += b.cohesion;
+                fd += b.damping * sgn;
+                ft += b.tangential * sgn;
+                fc += b.cohesion * sgn;
             }
         }
-        cross += o.cross;
     }
     let r = gi.radius[a];
     let mut torque = cross * -r;

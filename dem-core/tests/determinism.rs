@@ -147,3 +147,60 @@ fn pair_order_changes_no_bit() {
         assert_eq!(a.work, b.work);
     });
 }
+
+/// The dense-contact form of the force pass (most listed pairs in contact: the batched pair
+/// kernel, the rings of recent pair results and the band copies, the weighted gather) must
+/// give the same bits on any thread count too. The pile's lattice is compressed by inflating
+/// every radius 30 %, so that most listed pairs touch throughout (the first evaluation takes
+/// the sparse form, having no count yet). Cost: 4 runs × 50 steps of 10⁴ spheres, about 1 s.
+#[test]
+fn dense_contact_is_bit_identical_for_1_2_3_7_threads() {
+    let run_dense = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let base = pile(0.1 * D_GRAIN);
+            let mut p = base.particles.clone();
+            for k in 0..p.len() {
+                p.radius[k] *= 1.3;
+            }
+            let mut sim = Simulation::new(base.config.clone(), p, base.walls.clone()).unwrap();
+            sim.run(50).unwrap();
+            let (pi, pj) = (&sim.neighbors.pi, &sim.neighbors.pj);
+            let x = &sim.particles.x;
+            let r = &sim.particles.radius;
+            let touching = (0..pi.len())
+                .filter(|&k| {
+                    let (i, j) = (pi[k] as usize, pj[k] as usize);
+                    (x[i] - x[j]).norm() < r[i] + r[j]
+                })
+                .count();
+            let fraction = touching as f64 / pi.len() as f64;
+            let idx = sim.particles.index_of();
+            let state: Vec<_> = idx
+                .iter()
+                .map(|&k| {
+                    let k = k as usize;
+                    (
+                        sim.particles.x[k],
+                        sim.particles.v[k],
+                        sim.particles.omega[k],
+                    )
+                })
+                .collect();
+            (state, fraction)
+        })
+    };
+    let (s1, fraction) = run_dense(1);
+    // The dense form is taken from 45 % of listed pairs in contact (sim.rs DENSE).
+    assert!(
+        fraction > 0.6,
+        "the test must run the dense form (in contact: {fraction})"
+    );
+    for t in [2, 3, 7] {
+        let (st, _) = run_dense(t);
+        assert!(s1 == st, "{t} threads differ from 1 thread");
+    }
+}

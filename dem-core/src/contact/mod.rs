@@ -16,6 +16,7 @@
 //! then history update, then friction limit with |F_n| including damping but not cohesion, then
 //! cohesion, then the rolling torque (LIGGGHTS evaluates rolling after the tangential model).
 
+pub mod batch;
 pub mod hertz;
 pub mod hooke;
 pub mod normal;
