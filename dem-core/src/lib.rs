@@ -32,5 +32,5 @@ pub const PHYSICS_REVISION: u32 = 1;
 
 pub use error::DemError;
 pub use particles::Particles;
-pub use sim::{SimConfig, Simulation};
+pub use sim::{ForceForm, SimConfig, Simulation};
 pub use vector::Vect;

@@ -74,9 +74,6 @@ impl Plan {
         self.pairs.push(np);
         self.interior.clear();
         self.bands.clear();
-        self.ring_mask.clear();
-        self.head.clear();
-        self.tail.clear();
         for t in 0..tasks {
             let (a0, a1) = (self.parts[t], self.parts[t + 1]);
             let lo = if a0 == 0 { 0 } else { (a0 + span).min(a1) };
@@ -84,6 +81,21 @@ impl Plan {
             if a0 < lo {
                 self.bands.push((a0, lo));
             }
+        }
+    }
+
+    /// Sizes the rings of the dense force form ([`crate::sim`]) for the plan `build` made:
+    /// `ring_mask`, `head` and `tail` per range. Left out of `build` because the sparse form
+    /// uses no ring and the walk over every block costs ~1–2 % of a step.
+    pub fn plan_rings(&mut self, owner: impl Fn(usize) -> usize, np: usize, span: usize) {
+        let first_owned_by = |a: usize| partition_point(np, |k| owner(k) < a);
+        let tasks = self.tasks();
+        self.ring_mask.clear();
+        self.head.clear();
+        self.tail.clear();
+        for t in 0..tasks {
+            let (a0, a1) = (self.parts[t], self.parts[t + 1]);
+            let lo = self.interior[t];
             // A band particle a reads pairs owned from a − span to a: the first pairs of its
             // own range (owners before `lo`) and the last of earlier ranges (owners from
             // a1 − span on).

@@ -54,7 +54,7 @@ const MIN_LEN: usize = 512;
 /// Measured with `harness bench` on a 2-core Xeon: with a third of the pairs in contact (the
 /// resting 50k packing) the sparse form is 5–15 % faster; with 57 % (the paper column) the
 /// dense form is 15–25 % faster.
-const DENSE: f64 = 0.45;
+pub const DENSE: f64 = 0.45;
 
 /// Numerical and physical settings of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -171,13 +171,29 @@ struct Scratch<const D: usize> {
     rings: Vec<Ring<D>>,
     /// Pairs in contact at the previous evaluation (it picks the gather's form).
     touching: f64,
+    /// Which form the force pass takes.
+    form: ForceForm,
 }
 
-/// Where a task's pair results go: its ring, or the full list.
+/// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
+/// their speed differs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ForceForm {
+    /// Dense when at least [`DENSE`] of the listed pairs touched at the previous evaluation.
+    #[default]
+    Auto,
+    /// Always the sparse form: the scalar pair kernel, the gather that skips pairs out of
+    /// contact.
+    Sparse,
+    /// The dense form whenever the scene has no rolling model (which always runs sparse): the
+    /// batched pair kernel, the rings, the weighted gather.
+    Dense,
+}
+
+/// Where a task's pair results go in the dense form: its ring, or the full list.
 struct Res<'a, const D: usize> {
     out: &'a mut [PairOut<D>],
     parts: &'a mut [PairParts<D>],
-    roll: &'a mut [Vector3<f64>],
 }
 
 /// The results of a task's most recent pairs, pair q of the task at `q & mask`: they are read
@@ -191,8 +207,6 @@ struct Ring<const D: usize> {
     out: Vec<PairOut<D>>,
     /// Empty when the energy budget is not tracked.
     parts: Vec<PairParts<D>>,
-    /// Empty without a rolling model.
-    roll: Vec<Vector3<f64>>,
 }
 
 /// A DEM simulation in D dimensions.
@@ -308,6 +322,13 @@ impl<const D: usize> Simulation<D> {
     /// Advances `n` steps. Stops with an error when a checkpoint finds non-finite state.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
         self.dispatch(RunSteps(n))
+    }
+
+    /// Fixes the form of the force pass instead of choosing it by the fraction of pairs in
+    /// contact ([`ForceForm::Auto`], the default). For tests and benchmarks: the forms give the
+    /// same bits. Not saved with the state.
+    pub fn set_force_form(&mut self, form: ForceForm) {
+        self.scratch.form = form;
     }
 
     /// Evaluates the forces of the current state without advancing (LAMMPS `setup`: the
@@ -569,22 +590,24 @@ impl<const D: usize> Simulation<D> {
         let nl = &mut self.neighbors;
         let (pi, pj) = (&nl.pi, &nl.pj);
         let owner = |k: usize| owner(pi, pj, k);
-        // Sparse contact (see DENSE): the scalar pair kernel and the gather that skips pairs out
-        // of contact; dense: the batched kernel and the weighted gather.
-        let sparse = s.touching < DENSE * np as f64;
+        // Sparse contact (see DENSE), and always with a rolling model: the scalar pair kernel,
+        // results to the full list, and the gather that skips pairs out of contact. Dense: the
+        // batched kernel, results to the tasks' rings, and the weighted gather.
+        let sparse = R::ACTIVE
+            || match s.form {
+                ForceForm::Auto => s.touching < DENSE * np as f64,
+                ForceForm::Sparse => true,
+                ForceForm::Dense => false,
+            };
         s.plan.build(owner, np, n, tasks, span);
-        if sparse {
-            // Measured: with sparse contact the ring does not pay for its copies.
-            s.plan.ring_mask.fill(usize::MAX);
-        }
         s.rings.resize_with(tasks, Ring::default);
-        for (t, ring) in s.rings.iter_mut().enumerate() {
-            let len = s.plan.ring_mask[t].wrapping_add(1);
-            ring.out.resize(len, PairOut::ZERO);
-            ring.parts
-                .resize(if budget { len } else { 0 }, PairParts::ZERO);
-            if R::ACTIVE {
-                ring.roll.resize(len, Vector3::zeros());
+        if !sparse {
+            s.plan.plan_rings(owner, np, span);
+            for (t, ring) in s.rings.iter_mut().enumerate() {
+                let len = s.plan.ring_mask[t].wrapping_add(1);
+                ring.out.resize(len, PairOut::ZERO);
+                ring.parts
+                    .resize(if budget { len } else { 0 }, PairParts::ZERO);
             }
         }
         let plan = &s.plan;
@@ -802,11 +825,65 @@ impl<const D: usize> Simulation<D> {
                 }
             };
         // Phase 1: each range walks its particles block by block: the pairs the block owns, then
-        // the block's interior particles, whose pairs are all done.
-        let walk = |task: usize,
-                    pm: PairsMut<'_, D>,
-                    mut po: PartsMut<'_, D>,
-                    ring: &mut Ring<D>| {
+        // the block's interior particles, whose pairs are all done. The sparse form: the scalar
+        // kernel, each result to the full list.
+        let walk_sparse =
+            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, _: &mut Ring<D>| {
+                let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+                let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
+                let (mut e, mut k, mut g) = (a0, k0, plan.interior[task]);
+                let (mut no_roll, mut no_rh) = (Vector3::zeros(), Vector3::zeros());
+                while e < a1 {
+                    let e2 = (e + BLOCK).min(a1);
+                    let k2 = Plan::first_owned(owner, k, k1, e2);
+                    for kk in k..k2 {
+                        let q = kk - k0;
+                        let roll = if R::ACTIVE {
+                            &mut pm.roll[q]
+                        } else {
+                            &mut no_roll
+                        };
+                        let rh = if R::HISTORY {
+                            &mut pm.rhist[q]
+                        } else {
+                            &mut no_rh
+                        };
+                        pair_kernel(
+                            &mut pm.out[q],
+                            pm.parts.get_mut(q),
+                            &mut pm.touch[q],
+                            roll,
+                            &mut pm.hist[q],
+                            rh,
+                            pi[kk] as usize,
+                            pj[kk] as usize,
+                        );
+                    }
+                    k = k2;
+                    e = e2;
+                    // Every particle before e now has all its pairs done.
+                    if g < e {
+                        let view = PairsView {
+                            out: pm.out,
+                            parts: pm.parts,
+                            touch: pm.touch,
+                            roll: pm.roll,
+                            base: k0,
+                            mask: usize::MAX,
+                        };
+                        while g < e {
+                            part_kernel(g, &view, &mut po, g - a0);
+                            g += 1;
+                        }
+                    }
+                }
+            };
+        // The dense form (no rolling model): the batched kernel, the results to the task's ring
+        // (and those a band reads to the full list as well).
+        let walk_dense = |task: usize,
+                          pm: PairsMut<'_, D>,
+                          mut po: PartsMut<'_, D>,
+                          ring: &mut Ring<D>| {
             let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
             let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
             let (mut e, mut k, mut g) = (a0, k0, plan.interior[task]);
@@ -817,56 +894,26 @@ impl<const D: usize> Simulation<D> {
                 out,
                 parts,
                 touch,
-                roll,
                 hist,
-                rhist,
+                ..
             } = pm;
             // The pair results go to the ring, or straight to the full list when the ring
             // would be no smaller (mask = usize::MAX).
             let (mut res, mut keep) = if mask == usize::MAX {
-                (Res { out, parts, roll }, None)
+                (Res { out, parts }, None)
             } else {
                 let r = Res {
                     out: &mut ring.out[..],
                     parts: &mut ring.parts[..],
-                    roll: &mut ring.roll[..],
                 };
-                (r, Some(Res { out, parts, roll }))
+                (r, Some(Res { out, parts }))
             };
-            let (mut no_roll, mut no_rh) = (Vector3::zeros(), Vector3::zeros());
             let mut bt = Batch::<D>::default();
             let mut touching = 0;
             while e < a1 {
                 let e2 = (e + BLOCK).min(a1);
                 let k2 = Plan::first_owned(owner, k, k1, e2);
-                if !R::ACTIVE && !sparse {
-                    touching += batch_pairs(&mut bt, touch, hist, &mut res, mask, k, k2, k0);
-                }
-                for kk in (k..k2).filter(|_| R::ACTIVE || sparse) {
-                    let q = kk - k0;
-                    let w = q & mask;
-                    let roll = if R::ACTIVE {
-                        &mut res.roll[w]
-                    } else {
-                        &mut no_roll
-                    };
-                    let rh = if R::HISTORY {
-                        &mut rhist[q]
-                    } else {
-                        &mut no_rh
-                    };
-                    pair_kernel(
-                        &mut res.out[w],
-                        res.parts.get_mut(w),
-                        &mut touch[q],
-                        roll,
-                        &mut hist[q],
-                        rh,
-                        pi[kk] as usize,
-                        pj[kk] as usize,
-                    );
-                    touching += touch[q] as usize;
-                }
+                touching += batch_pairs(&mut bt, touch, hist, &mut res, mask, k, k2, k0);
                 // Keep what a band will read.
                 if let Some(full) = keep.as_mut() {
                     for q in (k - k0..head.min(k2 - k0)).chain(tail.max(k - k0)..k2 - k0) {
@@ -874,9 +921,6 @@ impl<const D: usize> Simulation<D> {
                         full.out[q] = res.out[w];
                         if let (Some(to), Some(from)) = (full.parts.get_mut(q), res.parts.get(w)) {
                             *to = *from;
-                        }
-                        if R::ACTIVE {
-                            full.roll[q] = res.roll[w];
                         }
                     }
                 }
@@ -888,7 +932,7 @@ impl<const D: usize> Simulation<D> {
                         out: res.out,
                         parts: res.parts,
                         touch,
-                        roll: res.roll,
+                        roll: &[],
                         base: k0,
                         mask,
                     };
@@ -922,16 +966,19 @@ impl<const D: usize> Simulation<D> {
             proll: if R::ACTIVE { &mut s.part_roll } else { &mut [] },
             stride,
         };
-        schedule::for_ranges(
-            plan,
-            0,
-            plan.tasks(),
-            pairs,
-            parts.reborrow(),
-            &mut s.rings,
-            &walk,
-        );
-        s.touching = s.rings.iter().map(|r| r.touching as f64).sum();
+        let tasks = plan.tasks();
+        if sparse {
+            let rings = &mut s.rings;
+            schedule::for_ranges(plan, 0, tasks, pairs, parts.reborrow(), rings, &walk_sparse);
+            if !R::ACTIVE {
+                // The touching pairs, for the next evaluation's choice of form.
+                s.touching = s.touch.iter().map(|&t| u64::from(t)).sum::<u64>() as f64;
+            }
+        } else {
+            let rings = &mut s.rings;
+            schedule::for_ranges(plan, 0, tasks, pairs, parts.reborrow(), rings, &walk_dense);
+            s.touching = s.rings.iter().map(|r| r.touching as f64).sum();
+        }
         // Phase 2: the bands, whose partners may lie in another range, now that every pair is
         // done.
         let view = PairsView {

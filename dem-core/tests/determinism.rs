@@ -149,13 +149,17 @@ fn pair_order_changes_no_bit() {
 }
 
 /// The dense-contact form of the force pass (most listed pairs in contact: the batched pair
-/// kernel, the rings of recent pair results and the band copies, the weighted gather) must
-/// give the same bits on any thread count too. The pile's lattice is compressed by inflating
-/// every radius 30 %, so that most listed pairs touch throughout (the first evaluation takes
-/// the sparse form, having no count yet). Cost: 4 runs × 50 steps of 10⁴ spheres, about 1 s.
+/// kernel, the rings of recent pair results and the band copies, the weighted gather) must give
+/// the same bits as the sparse form (the scalar kernel, the branching gather), on any thread
+/// count. The pile's lattice is compressed by inflating every radius 30 %, so that most listed
+/// pairs touch throughout; each run is forced into one form (`Simulation::set_force_form`),
+/// with the energy budget tracked (its force parts go through the rings too). Compared: x, v,
+/// ω, F, torque and the pair histories of every sphere, and the booked works.
+/// Cost: 6 runs × 50 steps of 10⁴ spheres, about 2 s.
 #[test]
-fn dense_contact_is_bit_identical_for_1_2_3_7_threads() {
-    let run_dense = |threads: usize| {
+fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
+    use dem_core::ForceForm;
+    let run_form = |threads: usize, form: ForceForm| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -166,41 +170,68 @@ fn dense_contact_is_bit_identical_for_1_2_3_7_threads() {
             for k in 0..p.len() {
                 p.radius[k] *= 1.3;
             }
-            let mut sim = Simulation::new(base.config.clone(), p, base.walls.clone()).unwrap();
+            let mut cfg = base.config.clone();
+            cfg.energy_budget = true;
+            let mut sim = Simulation::new(cfg, p, base.walls.clone()).unwrap();
+            sim.set_force_form(form);
             sim.run(50).unwrap();
-            let (pi, pj) = (&sim.neighbors.pi, &sim.neighbors.pj);
-            let x = &sim.particles.x;
-            let r = &sim.particles.radius;
-            let touching = (0..pi.len())
-                .filter(|&k| {
-                    let (i, j) = (pi[k] as usize, pj[k] as usize);
-                    (x[i] - x[j]).norm() < r[i] + r[j]
-                })
-                .count();
-            let fraction = touching as f64 / pi.len() as f64;
+            let fraction = sim.pairs_in_contact() as f64 / sim.neighbors.pi.len() as f64;
             let idx = sim.particles.index_of();
-            let state: Vec<_> = idx
+            let p = &sim.particles;
+            let mut bits: Vec<u64> = idx
                 .iter()
-                .map(|&k| {
+                .flat_map(|&k| {
                     let k = k as usize;
+                    p.x[k]
+                        .iter()
+                        .chain(p.v[k].iter())
+                        .chain(p.omega[k].iter())
+                        .chain(p.f[k].iter())
+                        .chain(p.torque[k].iter())
+                        .map(|c| c.to_bits())
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            // Histories by id pair (the list order is the same for any thread count).
+            let nl = &sim.neighbors;
+            let mut hist: Vec<(u32, u32, [u64; 3])> = (0..nl.pi.len())
+                .map(|k| {
+                    let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
+                    let h = nl.hist[k];
                     (
-                        sim.particles.x[k],
-                        sim.particles.v[k],
-                        sim.particles.omega[k],
+                        p.id[i],
+                        p.id[j],
+                        [h[0].to_bits(), h[1].to_bits(), h[2].to_bits()],
                     )
                 })
                 .collect();
-            (state, fraction)
+            hist.sort_unstable();
+            bits.extend(hist.iter().flat_map(|(a, b, h)| {
+                [u64::from(*a), u64::from(*b)]
+                    .into_iter()
+                    .chain(h.iter().copied())
+            }));
+            (bits, sim.work, fraction)
         })
     };
-    let (s1, fraction) = run_dense(1);
-    // The dense form is taken from 45 % of listed pairs in contact (sim.rs DENSE).
+    let (sparse, work, fraction) = run_form(1, ForceForm::Sparse);
+    // The dense form is the one Auto takes from DENSE (45 %) of listed pairs in contact.
     assert!(
-        fraction > 0.6,
-        "the test must run the dense form (in contact: {fraction})"
+        fraction > dem_core::sim::DENSE,
+        "the pile must be dense (in contact: {fraction})"
     );
-    for t in [2, 3, 7] {
-        let (st, _) = run_dense(t);
-        assert!(s1 == st, "{t} threads differ from 1 thread");
+    assert!(
+        work.normal_damping != 0.0,
+        "the budget must book work: {work:?}"
+    );
+    for t in [1, 2, 3, 7] {
+        let (d, w, _) = run_form(t, ForceForm::Dense);
+        assert!(
+            d == sparse,
+            "the dense form on {t} threads differs from the sparse form"
+        );
+        assert_eq!(w, work, "the dense form's works on {t} threads");
     }
+    let (s2, w2, _) = run_form(2, ForceForm::Sparse);
+    assert!(s2 == sparse && w2 == work, "the sparse form on 2 threads");
 }
