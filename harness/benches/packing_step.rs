@@ -1,8 +1,9 @@
 //! Criterion benchmark of the same workload as `harness bench`: the DEM step loop on the settled
-//! 50k-sphere packing of `data/scenes/bench-packing.toml` (Hertz + history + Coulomb + gravity,
-//! d = 4 mm, dt = 1e-5 s, skin 0.2 d), on the default rayon pool. The packing is settled once and
-//! cached (`.cache/packings/` at the repository root, or `$GEOFLOW_CACHE`); the first run settles
-//! it, which takes a few minutes. Throughput is reported in particle-steps.
+//! 50k-sphere random packing in a tube of `data/scenes/bench-packing.toml` (Hertz + history +
+//! Coulomb + gravity, d = 2 mm, ~5 contacts per particle, dt = 1e-5 s, skin 0.2 d), on the
+//! default rayon pool. The packing is settled once and cached (`.cache/packings/` at the
+//! repository root, or `$GEOFLOW_CACHE`); the first run settles it, which takes about 15 minutes
+//! on 2 cores. Throughput is reported in particle-steps.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use harness::run::prepare;

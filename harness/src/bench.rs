@@ -147,7 +147,7 @@ fn dem_rows<const D: usize>(
     notes: &mut Vec<String>,
     ratios: &mut Vec<String>,
 ) -> anyhow::Result<()> {
-    let (mut base, _built, _) = if unsettled {
+    let (mut base, _built, settle) = if unsettled {
         let mut built = sc.build::<D>(text, path)?;
         let parts = std::mem::take(&mut built.particles);
         let sim = Simulation::new(built.config.clone(), parts, built.walls.clone())?;
@@ -159,6 +159,17 @@ fn dem_rows<const D: usize>(
         );
         prepare::<D>(sc, text, path, true)?
     };
+    if let Some(st) = &settle {
+        let r = &st.report;
+        notes.push(format!(
+            "{label}: the packing ({} spheres) {} after {:.2} s of settling (E_kin,trans/(N m g d) = {:.1e}; SPEC §2 asks < 1e-6 held for 50 ms); cached in {}.",
+            base.particles.len(),
+            if r.at_rest { "came to rest" } else { "was NOT at rest" },
+            r.time,
+            r.kinetic_ratio,
+            st.cache_file
+        ));
+    }
     if collapse {
         let up = |s: &WallShape<D>| match s {
             WallShape::Plane { normal, .. } => normal[D - 1] > 0.999,
