@@ -51,9 +51,10 @@ const MIN_LEN: usize = 512;
 /// pass takes its dense-contact form: the pair kernel in batches ([`contact::batch`]) and a
 /// gather that weights pairs out of contact by 0 instead of skipping them with a branch
 /// (`GatherIn::skip_untouched`). Both forms give the same bits; only their speed differs.
-/// Measured with `harness bench` on a 2-core Xeon: with a third of the pairs in contact (the
-/// resting 50k packing) the sparse form is 5–15 % faster; with 57 % (the paper column) the
-/// dense form is 15–25 % faster.
+/// Measured on a quiet 2-core Xeon (a probe of the paper column's first 400 steps, 57 % of the
+/// pairs in contact): the dense form 11–15 % faster; with a third in contact (a lattice packing)
+/// the sparse form was faster. On a noisy 2-core EPYC (run-to-run spread ±25 %) a probe of the
+/// 15k bench packing (56 % in contact) gave the dense form 0–20 %, within the noise.
 pub const DENSE: f64 = 0.45;
 
 /// Numerical and physical settings of a run.

@@ -22,7 +22,8 @@
 //! yes`) with as many MPI processes as geoflow has threads, alternating geoflow, LAMMPS, geoflow,
 //! LAMMPS so that drift of the machine hits both; each code's better run of the two is reported
 //! (LAMMPS: its own "Loop time", setup excluded, as geoflow's timing excludes its set-up and a
-//! 10-step warm-up), with the ratio.
+//! 10-step warm-up), with the ratio, and beside it the slower run's rate: on a shared host the
+//! two rounds can differ by tens of per cent with no sign in the load average.
 
 use crate::run::{machine, prepare, resolve_scene, version};
 use crate::scene::Scene;
@@ -129,6 +130,18 @@ struct Timed {
     share: f64,
     builds: u64,
     load: (f64, f64),
+}
+
+/// The slowest of the rounds beside the best one, when there were several:
+/// " (slowest round 3.10e6, -12 %)".
+fn slowest(rounds: usize, worst: f64, best: f64) -> String {
+    if rounds < 2 || !worst.is_finite() {
+        return String::new();
+    }
+    format!(
+        " (slowest round {worst:.2e}, {:+.0} %)",
+        100.0 * (worst / best - 1.0)
+    )
 }
 
 /// Rows, notes and geoflow/LAMMPS ratios of one DEM workload.
@@ -244,6 +257,10 @@ fn time_rows<const D: usize>(
         let rounds = if lammps { 2 } else { 1 };
         let mut best: Vec<Option<Timed>> = (0..budgets.len()).map(|_| None).collect();
         let mut best_peer: Option<(f64, f64, (f64, f64))> = None;
+        // The slowest round of each code: the spread shows noise the load average misses
+        // (another tenant of the host, frequency changes).
+        let mut worst: Vec<f64> = vec![f64::INFINITY; budgets.len()];
+        let mut worst_peer = f64::INFINITY;
         for _ in 0..rounds {
             for (bi, &budget) in budgets.iter().enumerate() {
                 let mut sim = base.clone();
@@ -269,6 +286,7 @@ fn time_rows<const D: usize>(
                         ))
                     })?;
                 let rate = n as f64 * steps as f64 / wall;
+                worst[bi] = worst[bi].min(rate);
                 if best[bi].as_ref().is_none_or(|b| rate > b.rate) {
                     best[bi] = Some(Timed {
                         wall,
@@ -308,6 +326,7 @@ fn time_rows<const D: usize>(
                 )?;
                 let rate = r.rate();
                 let wall = r.loop_seconds.unwrap_or(r.wall_seconds);
+                worst_peer = worst_peer.min(rate);
                 if best_peer.is_none_or(|b| rate > b.1) {
                     best_peer = Some((wall, rate, (l0, load_average())));
                 }
@@ -335,7 +354,8 @@ fn time_rows<const D: usize>(
             };
             writeln!(
                 table,
-                "| {label} | {code} | {t} | {n} | {steps} | {wall:.2} | {rate:.3e} p-steps | {eff:.2} | {:.1} % ({builds} builds) | – | {:.0} | {la:.2} → {lb:.2}{} |",
+                "| {label} | {code} | {t} | {n} | {steps} | {wall:.2} | {rate:.3e} p-steps{} | {eff:.2} | {:.1} % ({builds} builds) | – | {:.0} | {la:.2} → {lb:.2}{} |",
+                slowest(rounds, worst[bi], rate),
                 100.0 * share,
                 peak_rss_mib(),
                 loaded(la)
@@ -348,7 +368,8 @@ fn time_rows<const D: usize>(
             single_peer.get_or_insert(pr);
             writeln!(
                 table,
-                "| {label} | LAMMPS | {t} | {n} | {steps} | {pw:.2} | {pr:.3e} p-steps | {eff:.2} | – | – | – | {pa:.2} → {pb:.2}{} |",
+                "| {label} | LAMMPS | {t} | {n} | {steps} | {pw:.2} | {pr:.3e} p-steps{} | {eff:.2} | – | – | – | {pa:.2} → {pb:.2}{} |",
+                slowest(rounds, worst_peer, pr),
                 loaded(pa)
             )?;
             all.push((t, "LAMMPS", pr));
