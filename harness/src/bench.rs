@@ -814,4 +814,16 @@ mod tests {
         assert!((c.listed - 2.0 / 3.0).abs() < 1e-12);
         assert!((c.fraction - 0.5).abs() < 1e-12);
     }
+
+    /// The slower round beside the better: shown only when there were two rounds and both ran;
+    /// the change is the slower rate over the better one, less 1 (3.3e6 against 4.4e6: −25 %).
+    #[test]
+    fn the_slower_round_is_shown_beside_the_better() {
+        assert_eq!(super::slowest(1, 3.3e6, 4.4e6), "");
+        assert_eq!(super::slowest(2, f64::INFINITY, 4.4e6), "");
+        assert_eq!(
+            super::slowest(2, 3.3e6, 4.4e6),
+            " (slowest round 3.30e6, -25 %)"
+        );
+    }
 }
