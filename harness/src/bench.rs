@@ -508,6 +508,9 @@ fn column_rows(
     Ok(())
 }
 
+/// Why `--peers` times LAMMPS only.
+const LIGGGHTS_NOTE: &str = "LIGGGHTS is not timed: its `model hertz` takes a coefficient of restitution, not LAMMPS-form γ_n, γ_t, and its tangential stiffness 8G* cannot be 2/7 k_n for any Poisson's ratio in [0, 0.5] (`peers/liggghts.rs`), so it cannot run these workloads' law; timing it would time another law. `harness column --peers` compares it on parameter set 2 (restitution), where it can.";
+
 /// Simulated time of the paper-scale column run the issue times (s).
 const PAPER_COLUMN_SECONDS: f64 = 0.6;
 
@@ -686,6 +689,9 @@ pub fn bench(
     let (sc, text) = Scene::load(&path)?;
     let counts = counts(threads);
     let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
+    if peers {
+        notes.push(LIGGGHTS_NOTE.into());
+    }
     let label = sc.name.clone();
     dem_any(
         &label,
@@ -725,6 +731,9 @@ pub fn suite(
     let s: Suite = toml::from_str(&text).with_context(|| format!("in {}", file.display()))?;
     let counts = counts(threads);
     let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
+    if peers {
+        notes.push(LIGGGHTS_NOTE.into());
+    }
     let mut list = String::new();
     for w in &s.workload {
         if !only.is_empty() && !only.contains(&w.name) {
