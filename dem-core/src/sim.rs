@@ -825,6 +825,18 @@ impl<const D: usize> Simulation<D> {
                     }
                 }
             };
+        // Sums the particles from `g` up to `e` (of the range starting at `a0`), whose pairs
+        // are all done; both walks call it after each block.
+        let sum_done = |g: &mut usize,
+                        e: usize,
+                        a0: usize,
+                        view: &PairsView<'_, D>,
+                        po: &mut PartsMut<'_, D>| {
+            while *g < e {
+                part_kernel(*g, view, po, *g - a0);
+                *g += 1;
+            }
+        };
         // Phase 1: each range walks its particles block by block: the pairs the block owns, then
         // the block's interior particles, whose pairs are all done. The sparse form: the scalar
         // kernel, each result to the full list.
@@ -872,10 +884,7 @@ impl<const D: usize> Simulation<D> {
                             base: k0,
                             mask: usize::MAX,
                         };
-                        while g < e {
-                            part_kernel(g, &view, &mut po, g - a0);
-                            g += 1;
-                        }
+                        sum_done(&mut g, e, a0, &view, &mut po);
                     }
                 }
             };
@@ -937,10 +946,7 @@ impl<const D: usize> Simulation<D> {
                         base: k0,
                         mask,
                     };
-                    while g < e {
-                        part_kernel(g, &view, &mut po, g - a0);
-                        g += 1;
-                    }
+                    sum_done(&mut g, e, a0, &view, &mut po);
                 }
             }
             ring.touching = touching;
