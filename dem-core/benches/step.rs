@@ -67,18 +67,21 @@ fn bench_neighbour_build(c: &mut Criterion) {
     let mut g = c.benchmark_group("neighbour_build");
     g.throughput(Throughput::Elements(n as u64));
     g.sample_size(20);
-    g.bench_function("rebuild_8000", |b| {
-        b.iter_batched(
-            || sim.clone(),
-            |mut s| {
-                let stride = s.wall_stride();
-                s.neighbors
-                    .rebuild(&mut s.particles, &mut s.wall_hist, stride, None);
-                s
-            },
-            criterion::BatchSize::LargeInput,
-        )
-    });
+    // With the re-sort (a build where one is due) and without (most builds).
+    for (name, sort) in [("rebuild_8000", true), ("rebuild_8000_no_sort", false)] {
+        g.bench_function(name, |b| {
+            b.iter_batched(
+                || sim.clone(),
+                |mut s| {
+                    let stride = s.wall_stride();
+                    s.neighbors
+                        .rebuild(&mut s.particles, &mut s.wall_hist, stride, None, sort);
+                    s
+                },
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
     g.finish();
 }
 

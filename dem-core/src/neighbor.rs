@@ -5,16 +5,22 @@
 //! - Cells have an edge of at least 2 R_max + skin, so every pair within R_i + R_j + skin lies in
 //!   adjacent cells. If the particles spread so far that a dense grid would need more than
 //!   [`MAX_CELLS_PER_PARTICLE`] cells per particle, the cells are enlarged (correct, only slower).
-//! - At each build the particles are re-sorted by (cell, id) for memory locality.
-//! - Pairs are grouped by owner, the one of the two that comes first in the arrays (the force
-//!   schedule, [`crate::schedule`], computes a pair with its owner's block).
+//! - For memory locality the particles are re-sorted by (cell, id) on a grid of edge 2 R_max
+//!   whose longest axis varies slowest (so a wide, flat pile has a short index distance between
+//!   neighbours), but not at every build: only when [`NeighborList::sort_due`], checked every
+//!   [`SORT_CHECK_EVERY`] steps, finds that a particle has moved more than R_max since the last
+//!   sort. Neither the sort grid nor that schedule involves the skin, so the particles' order
+//!   in the arrays at every step is the same for any skin (and any thread count).
 //! - Each pair is stored once, oriented by id (`id[pi] < id[pj]`), and carries its tangential
 //!   history and, with a rolling model that has one (EPSD2), its rolling history; histories
 //!   survive rebuilds and re-sorts (looked up by the id pair). Without such a model the rolling
 //!   history is empty and costs nothing.
-//! - For the gather, each particle has the list of its pairs ordered by the partner's id. So a
-//!   particle's force is summed in an order that depends on neither the thread count, the skin,
-//!   nor the moment of the last rebuild: results are bit-identical across all three.
+//! - The pairs are ordered by (owner, partner): the owner is the one of the two that comes first
+//!   in the arrays, the partner the other. The force pass ([`crate::sim`]) adds each pair's
+//!   force to both particles in list order, so every particle sums its contacts in the order of
+//!   its partners' array index: an order that depends on neither the thread count, the skin, nor
+//!   the moment of the last rebuild (pairs beyond contact add nothing). Results are
+//!   bit-identical across all three.
 
 use crate::particles::Particles;
 use crate::vector::Vect;
@@ -25,15 +31,17 @@ use serde::{Deserialize, Serialize};
 /// Cap on the cell count of the dense grid, per particle.
 pub const MAX_CELLS_PER_PARTICLE: usize = 8;
 
-/// Flag in a [`NeighborList::entries`] value: the particle is the pair's j (receives −F).
-pub const J_ROLE: u32 = 1 << 31;
+/// Steps between two checks of [`NeighborList::sort_due`] (a pass over the positions). Counted
+/// from step 0, so the checks fall on the same steps for any skin.
+pub const SORT_CHECK_EVERY: u64 = 100;
 
-/// Verlet list with per-pair tangential history and the per-particle gather index.
+/// Verlet list with per-pair tangential history.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct NeighborList<const D: usize> {
     /// Skin distance (m).
     pub skin: f64,
-    /// Index of each pair's first particle (the lower id). Pairs are ordered by [`owner`].
+    /// Index of each pair's first particle (the lower id). Pairs are ordered by [`owner`], then
+    /// by [`partner`].
     pub pi: Vec<u32>,
     /// Index of each pair's second particle.
     pub pj: Vec<u32>,
@@ -43,18 +51,20 @@ pub struct NeighborList<const D: usize> {
     /// unless the rolling model keeps one.
     #[serde(default)]
     pub rhist: Vec<Vector3<f64>>,
-    /// Gather index (CSR): particle k's pairs are `entries[offsets[k]..offsets[k+1]]`.
-    pub offsets: Vec<u32>,
-    /// Pair index, with [`J_ROLE`] set where the particle is the pair's j.
-    pub entries: Vec<u32>,
     /// Largest index distance |i − j| of a pair, once measured (derived, not saved:
     /// [`NeighborList::prepare_schedule`] measures it).
     #[serde(skip)]
     pub span: Option<usize>,
     /// Positions at the last build.
     pub x_build: Vec<Vect<D>>,
+    /// Positions at the last re-sort (empty: the next build sorts).
+    #[serde(default)]
+    pub x_sort: Vec<Vect<D>>,
     /// Number of builds so far.
     pub builds: u64,
+    /// Number of re-sorts so far.
+    #[serde(default)]
+    pub sorts: u64,
     /// Wall seconds spent in rebuilds so far (a cost measurement for `harness bench`; not part
     /// of the state: not saved, not compared). The step's rebuild check is done in its first
     /// integration pass and not counted here.
@@ -91,18 +101,34 @@ impl<const D: usize> NeighborList<D> {
         (self.x_build.len() == n && self.builds > 0).then_some(0.25 * self.skin * self.skin)
     }
 
-    /// Re-sorts `p` (and the per-particle `extra` rows of `stride` values, e.g. wall histories)
-    /// by cell, rebuilds the pair list, and carries the tangential histories over. `rolling` is
-    /// `Some(rows)` when the rolling model keeps a history: then the pair rolling histories are
-    /// carried over by id pair like the tangential ones, and `rows` (per-particle rows of
-    /// `stride` values, the wall rolling histories) is re-sorted with the particles; `None`
-    /// leaves [`NeighborList::rhist`] empty.
+    /// Whether the next build should re-sort the particles: some particle moved more than
+    /// `r_max` (the largest radius, half the sort grid's cell) since the last sort, or there was
+    /// none. Depends on the positions only, not on the skin.
+    pub fn sort_due(&self, x: &[Vect<D>], r_max: f64) -> bool {
+        if self.x_sort.len() != x.len() {
+            return true;
+        }
+        let lim = r_max * r_max;
+        x.par_iter()
+            .zip(self.x_sort.par_iter())
+            .with_min_len(4096)
+            .any(|(a, b)| moved_beyond(a, b, lim))
+    }
+
+    /// Rebuilds the pair list and carries the tangential histories over; with `sort` (or when
+    /// the particles were never sorted) first re-sorts `p` (and the per-particle `extra` rows
+    /// of `stride` values, e.g. wall histories) by cell. `rolling` is `Some(rows)` when the
+    /// rolling model keeps a history: then the pair rolling histories are carried over by id
+    /// pair like the tangential ones, and `rows` (per-particle rows of `stride` values, the
+    /// wall rolling histories) is re-sorted with the particles; `None` leaves
+    /// [`NeighborList::rhist`] empty.
     pub fn rebuild<T: Copy + Send + Sync>(
         &mut self,
         p: &mut Particles<D>,
         extra: &mut Vec<T>,
         stride: usize,
         mut rolling: Option<&mut Vec<Vector3<f64>>>,
+        sort: bool,
     ) {
         let n = p.len();
         let carry_rolling = rolling.is_some() && self.rhist.len() == self.pi.len();
@@ -114,37 +140,59 @@ impl<const D: usize> NeighborList<D> {
             &self.hist,
             carry_rolling.then_some(&self.rhist[..]),
         );
-        // 2. Cells and the (cell, id) sort (the keys are unique, so the order is that of any
-        // sort).
-        let grid = Grid::new(&p.x, 2.0 * p.max_radius() + self.skin);
-        let mut keys: Vec<(u64, u32)> = (0..n)
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|k| (grid.cell_of(&p.x[k]) as u64, k as u32))
-            .collect();
-        keys.par_sort_unstable_by_key(|&(c, k)| (c << 32) | p.id[k as usize] as u64);
-        let perm: Vec<u32> = keys.iter().map(|&(_, k)| k).collect();
-        p.permute(&perm);
+        // 2. The re-sort, when due, by (cell, id) on a grid of edge 2 R_max: no skin in it (the
+        // keys are unique, so the order is that of any sort).
+        if sort || self.x_sort.len() != n {
+            let grid = Grid::new(&p.x, 2.0 * p.max_radius());
+            let mut keys: Vec<(u64, u32)> = (0..n)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|k| (grid.cell_of(&p.x[k]) as u64, k as u32))
+                .collect();
+            keys.par_sort_unstable_by_key(|&(c, k)| (c << 32) | p.id[k as usize] as u64);
+            let perm: Vec<u32> = keys.iter().map(|&(_, k)| k).collect();
+            p.permute(&perm);
+            if stride > 0 {
+                permute_rows(extra, &perm, stride);
+                if let Some(rows) = rolling.as_deref_mut() {
+                    if rows.len() == n * stride {
+                        permute_rows(rows, &perm, stride);
+                    }
+                }
+            }
+            self.x_sort = p.x.clone();
+            self.sorts += 1;
+        }
         if stride > 0 {
-            permute_rows(extra, &perm, stride);
             if let Some(rows) = rolling.as_deref_mut() {
-                if rows.len() == n * stride {
-                    permute_rows(rows, &perm, stride);
-                } else {
+                if rows.len() != n * stride {
                     *rows = vec![Vector3::zeros(); n * stride];
                 }
             }
         }
-        let cells: Vec<usize> = keys.iter().map(|&(c, _)| c as usize).collect();
+        // 3. The search grid (edge 2 R_max + skin) and its cells' particles (ascending).
+        let grid = Grid::new(&p.x, 2.0 * p.max_radius() + self.skin);
+        let cells: Vec<u32> =
+            p.x.par_iter()
+                .with_min_len(4096)
+                .map(|x| grid.cell_of(x) as u32)
+                .collect();
         let mut cell_start = vec![0u32; grid.n_cells + 1];
         for &c in &cells {
-            cell_start[c + 1] += 1;
+            cell_start[c as usize + 1] += 1;
         }
         for c in 0..grid.n_cells {
             cell_start[c + 1] += cell_start[c];
         }
-        // 3. Pairs within R_i + R_j + skin, stored once, grouped by owner a (the first of the
-        // two in the arrays, ascending) and oriented by id (id[i] < id[j]). Found in parallel
+        let mut fill = cell_start.clone();
+        let mut members = vec![0u32; n];
+        for (a, &c) in cells.iter().enumerate() {
+            members[fill[c as usize] as usize] = a as u32;
+            fill[c as usize] += 1;
+        }
+        drop(fill);
+        // 4. Pairs within R_i + R_j + skin, stored once, ordered by (owner a, the first of the
+        // two in the arrays; partner b) and oriented by id (id[i] < id[j]). Found in parallel
         // over fixed chunks of owners, concatenated in chunk order: the order of a serial scan.
         let skin = self.skin;
         let (x, r, id) = (&p.x, &p.radius, &p.id);
@@ -153,23 +201,32 @@ impl<const D: usize> NeighborList<D> {
             .into_par_iter()
             .map(|c| {
                 let mut out = Vec::with_capacity(8 * CHUNK);
+                let mut mine: Vec<u32> = Vec::with_capacity(64);
                 for a in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    grid.for_neighbor_cells(cells[a], |cell| {
-                        for b in cell_start[cell]..cell_start[cell + 1] {
+                    mine.clear();
+                    grid.for_neighbor_cells(cells[a] as usize, |cell| {
+                        let lo = cell_start[cell] as usize;
+                        let hi = cell_start[cell + 1] as usize;
+                        for &b in &members[lo..hi] {
                             let b = b as usize;
                             if b <= a {
                                 continue;
                             }
                             let cut = r[a] + r[b] + skin;
                             if (x[a] - x[b]).norm_squared() < cut * cut {
-                                out.push(if id[a] < id[b] {
-                                    (a as u32, b as u32)
-                                } else {
-                                    (b as u32, a as u32)
-                                });
+                                mine.push(b as u32);
                             }
                         }
                     });
+                    mine.sort_unstable();
+                    for &b in &mine {
+                        let b = b as usize;
+                        out.push(if id[a] < id[b] {
+                            (a as u32, b as u32)
+                        } else {
+                            (b as u32, a as u32)
+                        });
+                    }
                 }
                 out
             })
@@ -186,7 +243,7 @@ impl<const D: usize> NeighborList<D> {
             }
         }
         drop(chunks);
-        // 4. Histories back by id pair.
+        // 5. Histories back by id pair.
         let (pi, pj) = (&self.pi, &self.pj);
         let found: Vec<Option<u32>> = (0..n_pairs)
             .into_par_iter()
@@ -211,77 +268,29 @@ impl<const D: usize> NeighborList<D> {
         } else {
             Vec::new()
         };
-        // 5. Gather index, each particle's pairs ordered by partner id.
-        let mut offsets = vec![0u32; n + 1];
-        for k in 0..n_pairs {
-            offsets[self.pi[k] as usize + 1] += 1;
-            offsets[self.pj[k] as usize + 1] += 1;
-        }
-        for a in 0..n {
-            offsets[a + 1] += offsets[a];
-        }
-        let mut fill = offsets.clone();
-        let mut entries = vec![0u32; 2 * n_pairs];
-        for k in 0..n_pairs {
-            let a = self.pi[k] as usize;
-            let b = self.pj[k] as usize;
-            entries[fill[a] as usize] = k as u32;
-            fill[a] += 1;
-            entries[fill[b] as usize] = k as u32 | J_ROLE;
-            fill[b] += 1;
-        }
-        let (pi, pj) = (&self.pi, &self.pj);
-        let partner = |e: u32| -> u32 {
-            let k = (e & !J_ROLE) as usize;
-            if e & J_ROLE != 0 {
-                id[pi[k] as usize]
-            } else {
-                id[pj[k] as usize]
-            }
-        };
-        let mut rest: &mut [u32] = &mut entries;
-        let mut segments: Vec<&mut [u32]> = Vec::with_capacity(n);
-        for a in 0..n {
-            let len = (offsets[a + 1] - offsets[a]) as usize;
-            let (seg, tail) = rest.split_at_mut(len);
-            segments.push(seg);
-            rest = tail;
-        }
-        segments
-            .par_iter_mut()
-            .for_each(|seg| seg.sort_unstable_by_key(|&e| partner(e)));
-        self.offsets = offsets;
-        self.entries = entries;
-        // Grouped by owner as built: only the span is left to measure.
+        // Ordered as built: only the span is left to measure.
         self.span = Some(span(&self.pi, &self.pj));
         self.x_build = p.x.clone();
         self.builds += 1;
     }
 
-    /// Makes the pairs ordered by [`owner`] (lists saved by older versions were ordered by their
-    /// first particle; the order of the pairs changes no result) and returns the span, the
+    /// Puts the pairs in (owner, partner) order (lists saved by older versions were in other
+    /// orders, and the force pass's sums follow the list order) and returns the span, the
     /// largest |i − j| of a pair. A rebuild sets the span; a loaded list is checked once.
     pub fn prepare_schedule(&mut self) -> usize {
         if let Some(s) = self.span {
             return s;
         }
         let np = self.pi.len();
-        let own = |k: usize| owner(&self.pi, &self.pj, k);
-        if !(1..np).all(|k| own(k - 1) <= own(k)) {
+        let key = |k: usize| (owner(&self.pi, &self.pj, k), partner(&self.pi, &self.pj, k));
+        if !(1..np).all(|k| key(k - 1) < key(k)) {
             let mut perm: Vec<u32> = (0..np as u32).collect();
-            perm.sort_by_key(|&k| own(k as usize)); // stable
+            perm.sort_by_key(|&k| key(k as usize));
             let pick = |v: &[u32]| -> Vec<u32> { perm.iter().map(|&k| v[k as usize]).collect() };
             let (pi, pj) = (pick(&self.pi), pick(&self.pj));
             self.hist = perm.iter().map(|&k| self.hist[k as usize]).collect();
             if self.rhist.len() == np {
                 self.rhist = perm.iter().map(|&k| self.rhist[k as usize]).collect();
-            }
-            let mut new_of = vec![0u32; np];
-            for (q, &k) in perm.iter().enumerate() {
-                new_of[k as usize] = q as u32;
-            }
-            for e in &mut self.entries {
-                *e = new_of[(*e & !J_ROLE) as usize] | (*e & J_ROLE);
             }
             self.pi = pi;
             self.pj = pj;
@@ -381,6 +390,13 @@ pub fn owner(pi: &[u32], pj: &[u32], k: usize) -> usize {
     pi[k].min(pj[k]) as usize
 }
 
+/// The partner of the pair (`pi[k]`, `pj[k]`): whichever of its particles comes later in the
+/// particle arrays.
+#[inline(always)]
+pub fn partner(pi: &[u32], pj: &[u32], k: usize) -> usize {
+    pi[k].max(pj[k]) as usize
+}
+
 /// Largest index distance |i − j| of the pairs.
 fn span(pi: &[u32], pj: &[u32]) -> usize {
     pi.iter()
@@ -404,11 +420,15 @@ fn permute_rows<T: Copy + Send + Sync>(rows: &mut Vec<T>, perm: &[u32], stride: 
         .collect();
 }
 
-/// A dense grid of cubic cells over the particles' bounding box.
+/// A dense grid of cubic cells over the particles' bounding box, its cells numbered with the
+/// axis of most cells varying slowest.
 struct Grid<const D: usize> {
     lo: Vect<D>,
     h: f64,
     dims: [usize; D],
+    /// The axes from the slowest-varying to the fastest in a cell's number: by falling cell
+    /// count, ties with the higher axis first (so a tall box numbers z slowest, then y, x).
+    order: [usize; D],
     n_cells: usize,
 }
 
@@ -439,10 +459,16 @@ impl<const D: usize> Grid<D> {
                 total = total.saturating_mul(dims[k]);
             }
             if total <= max_cells {
+                let mut order = [0usize; D];
+                for (k, o) in order.iter_mut().enumerate() {
+                    *o = D - 1 - k;
+                }
+                order.sort_by_key(|&k| std::cmp::Reverse(dims[k])); // stable
                 return Self {
                     lo,
                     h,
                     dims,
+                    order,
                     n_cells: total,
                 };
             }
@@ -469,7 +495,7 @@ impl<const D: usize> Grid<D> {
     #[inline]
     fn linear(&self, c: &[usize; D]) -> usize {
         let mut l = 0;
-        for k in (0..D).rev() {
+        for &k in &self.order {
             l = l * self.dims[k] + c[k];
         }
         l
@@ -480,7 +506,7 @@ impl<const D: usize> Grid<D> {
     fn for_neighbor_cells(&self, cell: usize, mut f: impl FnMut(usize)) {
         let mut c = [0usize; D];
         let mut rest = cell;
-        for k in 0..D {
+        for &k in self.order.iter().rev() {
             c[k] = rest % self.dims[k];
             rest /= self.dims[k];
         }

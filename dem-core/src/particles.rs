@@ -1,4 +1,5 @@
-//! Particle state as separate arrays (structure of arrays), re-sorted by cell at list rebuilds.
+//! Particle state as separate arrays (structure of arrays), re-sorted by cell when the neighbour
+//! list finds a re-sort due ([`crate::neighbor`]).
 //!
 //! Every array is plain data (serde), so a sub-domain's particles can be packed and sent
 //! (SPEC §5) and a run can be checkpointed. `id` is the particle's identity: indices change at

@@ -1,22 +1,25 @@
-//! The order in which one force evaluation runs its pair pass and its particle pass, so that
-//! each pair's result is read back while it is still in cache.
+//! The split of one force evaluation into tasks, and the order in which a task runs its pairs
+//! and its particles.
 //!
-//! The pair pass writes one result per pair; the particle pass sums, for each particle, the
-//! results of its pairs in partner-id order ([`crate::sim`]). Run one after the other over 10⁵
-//! particles, the results (~20 MB) have left the core's cache before they are summed. Instead:
-//! - the pair list is ordered by each pair's *owner*, the particle of the pair that comes first
-//!   in the (cell-sorted) particle arrays ([`crate::neighbor::NeighborList::owner`]);
-//! - the particles are split into contiguous ranges, one per task, and each task walks its range
-//!   in blocks of [`BLOCK`] particles: the pairs the block owns, then the block's particles, whose
-//!   pairs are all owned by it or by earlier particles and so are done;
-//! - a particle within `span` (the largest index distance of a pair) of its range's start may
-//!   have a pair owned by the previous range: these *bands* are summed in a second parallel
-//!   phase, after every pair is done.
+//! The force pass ([`crate::sim`]) adds each pair's force to both of its particles in list
+//! order; the list is ordered by (owner, partner), the owner being the particle of the pair
+//! that comes first in the (cell-sorted) arrays ([`crate::neighbor::owner`]). So a particle
+//! receives its contacts in the order of its partners' index: first from the pairs owned by
+//! earlier particles, then from its own.
+//! - The particles are split into contiguous ranges, one per task, of about equal pair counts.
+//!   Each task adds the pairs its range owns, walking its range in blocks of [`BLOCK`]
+//!   particles: the pairs the block owns, then the block's particles (walls, gravity, drag),
+//!   whose contacts are then all added, while their data are still in cache.
+//! - A pair whose partner lies beyond its owner's range is a *cross* pair. The cross pairs are
+//!   computed first, in a phase of their own (they are owned by the last `span` particles of a
+//!   range, `span` being the largest index distance of a pair); their results are kept in list
+//!   order. Each task then starts its particles' sums with the cross pairs that reach into its
+//!   range, from earlier ranges in range order: these come first in list order too.
 //!
-//! Only the moment at which a particle is summed changes, never what it sums or in which order:
-//! results are bit-identical to two separate passes, for any number of tasks.
+//! So every particle's sum has the order of the serial walk, for any number of tasks: results
+//! are bit-identical for any thread count.
 
-/// Particles per block of the pipelined walk (its pairs, then its particles).
+/// Particles per block of a task's walk (its pairs, then its particles).
 pub const BLOCK: usize = 128;
 
 /// The split of one evaluation into tasks.
@@ -26,20 +29,9 @@ pub struct Plan {
     pub parts: Vec<usize>,
     /// Pair bounds: the pairs owned by range t are `pairs[t]..pairs[t + 1]`.
     pub pairs: Vec<usize>,
-    /// The first particle of range t summed during its walk: from there to the range's end,
-    /// all of a particle's pairs are owned in the range.
-    pub interior: Vec<usize>,
-    /// The rest of each range, summed after all pairs (sorted, disjoint).
-    pub bands: Vec<(usize, usize)>,
-    /// Per range: the length − 1 of its ring (a power of two less one, used as a mask): the
-    /// most pairs, from the first that a block's particles read to the last the block owns;
-    /// `usize::MAX` for no ring (the results go to the full list).
-    pub ring_mask: Vec<usize>,
-    /// Per range: its pairs before `head[t]` and from `tail[t]` on (list indices) may be read by
-    /// a band, after every pair is done, so they are kept in the full list as well as the ring.
-    pub head: Vec<usize>,
-    /// See `head`.
-    pub tail: Vec<usize>,
+    /// Per range: its first pair whose partner may lie beyond the range (its owner is within
+    /// `span` of the range's end); no pair before it is a cross pair.
+    pub cross: Vec<usize>,
 }
 
 impl Plan {
@@ -72,57 +64,16 @@ impl Plan {
         }
         self.parts.push(n);
         self.pairs.push(np);
-        self.interior.clear();
-        self.bands.clear();
+        self.cross.clear();
         for t in 0..tasks {
             let (a0, a1) = (self.parts[t], self.parts[t + 1]);
-            let lo = if a0 == 0 { 0 } else { (a0 + span).min(a1) };
-            self.interior.push(lo);
-            if a0 < lo {
-                self.bands.push((a0, lo));
-            }
-        }
-    }
-
-    /// Sizes the rings of the dense force form ([`crate::sim`]) for the plan `build` made:
-    /// `ring_mask`, `head` and `tail` per range. Left out of `build` because the sparse form
-    /// uses no ring and the walk over every block costs ~1–2 % of a step.
-    pub fn plan_rings(&mut self, owner: impl Fn(usize) -> usize, np: usize, span: usize) {
-        let first_owned_by = |a: usize| partition_point(np, |k| owner(k) < a);
-        let tasks = self.tasks();
-        self.ring_mask.clear();
-        self.head.clear();
-        self.tail.clear();
-        for t in 0..tasks {
-            let (a0, a1) = (self.parts[t], self.parts[t + 1]);
-            let lo = self.interior[t];
-            // A band particle a reads pairs owned from a − span to a: the first pairs of its
-            // own range (owners before `lo`) and the last of earlier ranges (owners from
-            // a1 − span on).
-            self.head.push(first_owned_by(lo));
-            let last = t + 1 == tasks;
-            self.tail.push(if last {
-                self.pairs[t + 1]
+            let k1 = self.pairs[t + 1];
+            // The last range has no partner beyond it.
+            self.cross.push(if t + 1 == tasks {
+                k1
             } else {
                 first_owned_by(a1.saturating_sub(span).max(a0))
             });
-            // The walk sums a block's particles [e, e2) once the pairs it owns are done; they
-            // read pairs owned from e − span on (never before a0, nor before `lo`, where the
-            // walk starts summing).
-            let mut need = 1;
-            let mut e = a0;
-            while e < a1 {
-                let e2 = (e + BLOCK).min(a1);
-                if e2 > lo {
-                    let from = e.saturating_sub(span).max(a0);
-                    need = need.max(first_owned_by(e2) - first_owned_by(from));
-                }
-                e = e2;
-            }
-            // No ring when it would be no smaller than the range's part of the list.
-            let ring = need.next_power_of_two();
-            let off = ring >= self.pairs[t + 1] - self.pairs[t];
-            self.ring_mask.push(if off { usize::MAX } else { ring - 1 });
         }
     }
 
@@ -157,6 +108,13 @@ pub trait Split: Sized + Send {
     fn split_at(self, at: usize) -> (Self, Self);
 }
 
+/// No storage (for a phase that needs none of one kind).
+impl Split for () {
+    fn split_at(self, _: usize) -> (Self, Self) {
+        ((), ())
+    }
+}
+
 /// Calls `leaf(t, pairs of range t, particles of range t, storage of task t)` for the ranges
 /// `t0..t1` of `plan` in parallel; `pairs` and `parts` cover exactly those ranges, `own` has
 /// one item per range.
@@ -183,67 +141,44 @@ pub fn for_ranges<P: Split, Q: Split, O: Send, F: Fn(usize, P, Q, &mut O) + Sync
     );
 }
 
-/// Calls `leaf(first particle, its particles)` for each of `bands` (sorted, disjoint) in
-/// parallel; `parts` covers the particles from `start` on.
-pub fn for_bands<Q: Split, F: Fn(usize, Q) + Sync>(
-    bands: &[(usize, usize)],
-    start: usize,
-    parts: Q,
-    leaf: &F,
-) {
-    match bands.len() {
-        0 => {}
-        1 => {
-            let (lo, hi) = bands[0];
-            let (_, rest) = parts.split_at(lo - start);
-            let (band, _) = rest.split_at(hi - lo);
-            leaf(lo, band);
-        }
-        m => {
-            let mid = m / 2;
-            let at = bands[mid].0;
-            let (l, r) = parts.split_at(at - start);
-            rayon::join(
-                || for_bands(&bands[..mid], start, l, leaf),
-                || for_bands(&bands[mid..], at, r, leaf),
-            );
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn ranges_cover_every_particle_once() {
-        // 10 particles, each owning pairs with its next two; 3 tasks.
-        let mut own = Vec::new();
+    fn ranges_split_the_pairs_by_owner_and_find_every_cross_pair() {
+        // 10 particles, each owning pairs with its next two (span 2); 3 tasks.
+        let mut pairs = Vec::new();
         for a in 0..10usize {
             for b in [a + 1, a + 2] {
                 if b < 10 {
-                    own.push(a);
+                    pairs.push((a, b));
                 }
             }
         }
+        let own = |k: usize| pairs[k].0;
         let mut plan = Plan::default();
-        plan.build(|k| own[k], own.len(), 10, 3, 2);
-        let mut seen = [0; 10];
-        let interiors = (0..plan.tasks()).map(|t| (plan.interior[t], plan.parts[t + 1]));
-        for (lo, hi) in interiors.chain(plan.bands.iter().copied()) {
-            for a in lo..hi {
-                seen[a] += 1;
-            }
-        }
-        assert_eq!(seen, [1; 10]);
-        // A range's pairs are exactly those it owns.
+        plan.build(own, pairs.len(), 10, 3, 2);
+        assert_eq!(plan.tasks(), 3);
+        assert_eq!(plan.parts[0], 0);
+        assert_eq!(plan.parts[3], 10);
         for t in 0..plan.tasks() {
+            let (a0, a1) = (plan.parts[t], plan.parts[t + 1]);
+            assert!(a0 < a1, "no empty range here");
             for k in plan.pairs[t]..plan.pairs[t + 1] {
-                assert!((plan.parts[t]..plan.parts[t + 1]).contains(&own[k]));
+                // A range's pairs are exactly those it owns ...
+                assert!((a0..a1).contains(&pairs[k].0));
+                // ... and none before `cross` reaches beyond it.
+                if pairs[k].1 >= a1 {
+                    assert!(
+                        k >= plan.cross[t],
+                        "cross pair {k} before {}",
+                        plan.cross[t]
+                    );
+                }
             }
-            // Interior particles have no pair owned before their range.
-            assert!(t == 0 || plan.interior[t] >= plan.parts[t] + 2);
         }
-        assert_eq!(Plan::first_owned(|k| own[k], 0, own.len(), 3), 6);
+        assert_eq!(plan.cross[2], pairs.len());
+        assert_eq!(Plan::first_owned(own, 0, pairs.len(), 3), 6);
     }
 }

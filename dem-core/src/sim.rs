@@ -5,12 +5,14 @@
 //! 1. initial integrate: v += ½Δt F/m, x += Δt v, ω += ½Δt T/I, and the neighbour check
 //!    (`initial_integrate`)
 //! 2. t += Δt; walls removed at this time give up their contacts' elastic energy
-//! 3. rebuild + re-sort when a particle moved more than skin/2 ([`crate::neighbor`])
+//! 3. rebuild when a particle moved more than skin/2, re-sort when due ([`crate::neighbor`])
 //! 4. pair kernel (each pair once): geometry → normal law (+ damping slot) → history → Coulomb →
-//!    cohesion → rolling; per-pair force on i, n × F_t and the rolling torque
-//! 5. particle kernel: sum the pair forces in partner-id order, walls (in wall order), then
-//!    gravity, then drag — only the effects the scene selected are compiled in. Steps 4 and 5 run
-//!    interleaved in cache-sized blocks over one particle range per task ([`crate::schedule`])
+//!    cohesion → rolling; the force (+ on i, − on j), n × F_t and the rolling torque added to
+//!    both particles' sums, in list order (so in partner-index order for each particle)
+//! 5. particle kernel: the pair sums, walls (in wall order), then gravity, then drag — only the
+//!    effects the scene selected are compiled in. Steps 4 and 5 run interleaved in cache-sized
+//!    blocks over one particle range per task, the cross-range pairs first
+//!    ([`crate::schedule`])
 //! 6. final integrate: v += ½Δt F/m, ω += ½Δt T/I
 //! 7. every `check_every` steps: non-finite check
 //!
@@ -34,7 +36,7 @@ use crate::effects::gravity::Gravity;
 use crate::effects::sjkr_cohesion::{pair_area, wall_area, Cohesion, NoCohesion, Sjkr};
 use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
-use crate::neighbor::{moved_beyond, owner, NeighborList, J_ROLE};
+use crate::neighbor::{moved_beyond, owner, partner, NeighborList, SORT_CHECK_EVERY};
 use crate::particles::{Particles, INERTIA_FACTOR};
 use crate::schedule::{self, Plan, Split, BLOCK};
 use crate::vector::{assert_dim, Vect};
@@ -48,13 +50,12 @@ use serde::{Deserialize, Serialize};
 const MIN_LEN: usize = 512;
 
 /// The fraction of listed pairs in contact (at the previous evaluation) from which the force
-/// pass takes its dense-contact form: the pair kernel in batches ([`contact::batch`]) and a
-/// gather that weights pairs out of contact by 0 instead of skipping them with a branch
-/// (`GatherIn::skip_untouched`). Both forms give the same bits; only their speed differs.
-/// Measured on a quiet 2-core Xeon (a probe of the paper column's first 400 steps, 57 % of the
-/// pairs in contact): the dense form 11–15 % faster; with a third in contact (a lattice packing)
-/// the sparse form was faster. On a noisy 2-core EPYC (run-to-run spread ±25 %) a probe of the
-/// 15k bench packing (56 % in contact) gave the dense form 0–20 %, within the noise.
+/// pass takes its dense-contact form: the touching pairs chosen without a branch into batches
+/// for the batched pair kernel ([`contact::batch`]), instead of a branch on each pair's test
+/// and the scalar kernel. Both forms give the same bits; only their speed differs. Measured
+/// (with the gather this pass had before, on a quiet 2-core Xeon, a probe of the paper
+/// column's first 400 steps, 57 % of the pairs in contact): the dense form 11–15 % faster;
+/// with a third in contact (a lattice packing) the sparse form was faster.
 pub const DENSE: f64 = 0.45;
 
 /// Numerical and physical settings of a run.
@@ -117,21 +118,19 @@ impl<const D: usize> Default for SimConfig<D> {
     }
 }
 
-/// What the pair pass leaves for the gather, per pair: the force on i and n × F_t.
+/// A pair's result, added to both of its particles: the force on i, n × F_t, the budget's
+/// parts of the force (zero when it is not tracked) and the rolling torque M (zero without a
+/// rolling model).
 #[derive(Clone, Copy, Debug)]
-struct PairOut<const D: usize> {
+struct PairRes<const D: usize> {
     force: Vect<D>,
     cross: Vector3<f64>,
+    parts: PairParts<D>,
+    roll: Vector3<f64>,
 }
 
-impl<const D: usize> PairOut<D> {
-    const ZERO: Self = Self {
-        force: Vect::<D>::from_array_storage(nalgebra::ArrayStorage([[0.0; D]; 1])),
-        cross: Vector3::new(0.0, 0.0, 0.0),
-    };
-}
-
-/// The parts of a pair's force the energy budget books (kept only when it is tracked).
+/// The parts of a force the energy budget books (kept only when it is tracked): per pair, and
+/// summed per particle.
 #[derive(Clone, Copy, Debug)]
 struct PairParts<const D: usize> {
     damping: Vect<D>,
@@ -147,30 +146,34 @@ impl<const D: usize> PairParts<D> {
     };
 }
 
-/// Scratch per pair and per particle for one force evaluation. The rolling parts are empty
-/// unless a rolling model is selected.
+/// A cross pair's result (a pair whose partner lies beyond its owner's range,
+/// [`crate::schedule`]): computed before the walks, added by both ranges.
+#[derive(Clone, Copy, Debug)]
+struct Spill<const D: usize> {
+    /// The pair's index in the list.
+    k: u32,
+    res: PairRes<D>,
+}
+
+/// Scratch per particle and per task for one force evaluation. The budget's and the rolling
+/// parts are empty unless tracked or selected.
 #[derive(Clone, Debug, Default)]
 struct Scratch<const D: usize> {
-    /// Per pair of the list: the forces, valid only where `touch` is 1 (a pair out of contact
-    /// writes one byte, not its zeros, and the gather skips it).
-    pair: Vec<PairOut<D>>,
-    /// Per pair: the budget's parts of the force, like `pair`; empty when the energy budget
-    /// is not tracked.
-    pair_parts: Vec<PairParts<D>>,
-    /// Per pair: 1 if in contact this evaluation.
-    touch: Vec<u8>,
-    /// Powers per particle (damping, tangential, cohesion, drag, wall input); empty when the
-    /// budget is off.
+    /// Per particle: the budget's parts of its contact force, summed like the force.
+    part_parts: Vec<PairParts<D>>,
+    /// Powers per particle (damping, tangential, cohesion, drag, wall input).
     part_power: Vec<[f64; 5]>,
-    /// Rolling torque M per pair.
-    pair_roll: Vec<Vector3<f64>>,
-    /// Power taken by the rolling torques, per particle (empty when the budget is off).
+    /// Per particle: the rolling torque of its pairs, summed like the force.
+    part_troll: Vec<Vector3<f64>>,
+    /// Power taken by the rolling torques, per particle.
     part_roll: Vec<f64>,
     /// The split of the evaluation into tasks (reused storage).
     plan: Plan,
-    /// One ring of recent pair results per task ([`crate::schedule`]).
-    rings: Vec<Ring<D>>,
-    /// Pairs in contact at the previous evaluation (it picks the gather's form).
+    /// Per task: the results of its cross pairs in contact, in list order.
+    spills: Vec<Vec<Spill<D>>>,
+    /// Per task: its pairs in contact at this evaluation.
+    task_touching: Vec<usize>,
+    /// Pairs in contact at the previous evaluation (it picks the pair pass's form).
     touching: f64,
     /// Which form the force pass takes.
     form: ForceForm,
@@ -183,31 +186,11 @@ pub enum ForceForm {
     /// Dense when at least [`DENSE`] of the listed pairs touched at the previous evaluation.
     #[default]
     Auto,
-    /// Always the sparse form: the scalar pair kernel, the gather that skips pairs out of
-    /// contact.
+    /// Always the sparse form: the scalar pair kernel, each pair's test and law in turn.
     Sparse,
     /// The dense form whenever the scene has no rolling model (which always runs sparse): the
-    /// batched pair kernel, the rings, the weighted gather.
+    /// batched pair kernel.
     Dense,
-}
-
-/// Where a task's pair results go in the dense form: its ring, or the full list.
-struct Res<'a, const D: usize> {
-    out: &'a mut [PairOut<D>],
-    parts: &'a mut [PairParts<D>],
-}
-
-/// The results of a task's most recent pairs, pair q of the task at `q & mask`: they are read
-/// back by the particles of the next blocks while still in cache, instead of streaming a
-/// result per pair of the whole list through memory. Pairs a band reads after the walk are
-/// copied to the full list as well.
-#[derive(Clone, Debug, Default)]
-struct Ring<const D: usize> {
-    /// Pairs of the task in contact at this evaluation.
-    touching: usize,
-    out: Vec<PairOut<D>>,
-    /// Empty when the energy budget is not tracked.
-    parts: Vec<PairParts<D>>,
 }
 
 /// A DEM simulation in D dimensions.
@@ -415,7 +398,7 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         slots: Slots<C, R, Dm, N>,
     ) {
-        self.rebuild();
+        self.rebuild(false);
         self.compute_forces::<C, R, Dm, N, G, DR>(slots, false);
         self.forces_ready = true;
         if self.initial_energy.is_none() {
@@ -447,11 +430,16 @@ impl<const D: usize> Simulation<D> {
             self.time += dt;
             self.account_removed_walls(t_old);
             let search = std::time::Instant::now();
-            if moved {
+            // The re-sort's schedule: fixed steps, positions only (no skin).
+            let sort = self.step.is_multiple_of(SORT_CHECK_EVERY)
+                && self
+                    .neighbors
+                    .sort_due(&self.particles.x, self.particles.max_radius());
+            if moved || sort {
                 // The cell grid needs a finite bounding box: a state that blew up since the
                 // last check is reported here rather than binned.
                 self.check_binnable()?;
-                self.rebuild();
+                self.rebuild(sort);
             }
             self.neighbors.search_seconds += search.elapsed().as_secs_f64();
             self.compute_forces::<C, R, Dm, N, G, DR>(slots, true);
@@ -463,15 +451,22 @@ impl<const D: usize> Simulation<D> {
         self.check()
     }
 
-    fn rebuild(&mut self) {
+    /// Rebuilds the neighbour list, re-sorting the particles first with `sort` (or when they
+    /// were never sorted).
+    fn rebuild(&mut self, sort: bool) {
         let stride = self.wall_stride();
         let rolling = self
             .config
             .rolling
             .is_some_and(|r| r.has_history())
             .then_some(&mut self.wall_rhist);
-        self.neighbors
-            .rebuild(&mut self.particles, &mut self.wall_hist, stride, rolling);
+        self.neighbors.rebuild(
+            &mut self.particles,
+            &mut self.wall_hist,
+            stride,
+            rolling,
+            sort,
+        );
     }
 
     /// Velocity Verlet first half (LAMMPS `FixNVESphere::initial_integrate`).
@@ -538,12 +533,13 @@ impl<const D: usize> Simulation<D> {
 
     /// Force and torque on every particle; `update` = a real step (history and work updated).
     ///
-    /// Two kernels: the pair kernel (every pair once: its force on i, n × F_t and the rolling
-    /// torque into the pair's [`PairOut`]) and the particle kernel (sums a particle's pairs in
-    /// partner-id order, then its walls, gravity and drag, and books the powers). They run
-    /// interleaved in cache-sized blocks over contiguous particle ranges, one per task
-    /// ([`crate::schedule`]); a particle is summed once all its pairs are done. Storage the
-    /// selected slots do not use (rolling torques and histories) is empty and never touched.
+    /// Each pair once (its force on i, n × F_t, and with a rolling model its torque), added to
+    /// both of its particles in list order, so that a particle's contacts are summed in the
+    /// order of its partners' array index; then per particle its walls, gravity and drag, and
+    /// the booked powers. The work runs over contiguous particle ranges, one per task, in
+    /// cache-sized blocks, the pairs reaching across ranges first ([`crate::schedule`]), with
+    /// the bits of the serial walk. Storage the selected slots do not use (rolling torques and
+    /// histories, the budget's parts) is empty and never touched.
     fn compute_forces<
         C: Cohesion,
         R: Rolling,
@@ -573,16 +569,13 @@ impl<const D: usize> Simulation<D> {
         let span = self.neighbors.prepare_schedule();
         let budget = self.config.energy_budget;
         // The budget's storage: sized when tracked, emptied (and so never touched) when not.
-        let (np_b, n_b) = if budget { (np, n) } else { (0, 0) };
+        let n_b = if budget { n } else { 0 };
         let s = &mut self.scratch;
-        s.pair.resize(np, PairOut::ZERO);
-        s.touch.resize(np, 0);
-        s.pair_parts.resize(np_b, PairParts::ZERO);
+        s.part_parts.resize(n_b, PairParts::ZERO);
         s.part_power.resize(n_b, [0.0; 5]);
-        if R::ACTIVE {
-            s.pair_roll.resize(np, Vector3::zeros());
-            s.part_roll.resize(n_b, 0.0);
-        }
+        s.part_troll
+            .resize(if R::ACTIVE { n } else { 0 }, Vector3::zeros());
+        s.part_roll.resize(if R::ACTIVE { n_b } else { 0 }, 0.0);
         let tasks = if np < 2 * MIN_LEN {
             1
         } else {
@@ -591,9 +584,8 @@ impl<const D: usize> Simulation<D> {
         let nl = &mut self.neighbors;
         let (pi, pj) = (&nl.pi, &nl.pj);
         let owner = |k: usize| owner(pi, pj, k);
-        // Sparse contact (see DENSE), and always with a rolling model: the scalar pair kernel,
-        // results to the full list, and the gather that skips pairs out of contact. Dense: the
-        // batched kernel, results to the tasks' rings, and the weighted gather.
+        // Sparse contact (see DENSE), and always with a rolling model: the scalar pair kernel.
+        // Dense: the batched kernel. The same bits either way.
         let sparse = R::ACTIVE
             || match s.form {
                 ForceForm::Auto => s.touching < DENSE * np as f64,
@@ -601,17 +593,10 @@ impl<const D: usize> Simulation<D> {
                 ForceForm::Dense => false,
             };
         s.plan.build(owner, np, n, tasks, span);
-        s.rings.resize_with(tasks, Ring::default);
-        if !sparse {
-            s.plan.plan_rings(owner, np, span);
-            for (t, ring) in s.rings.iter_mut().enumerate() {
-                let len = s.plan.ring_mask[t].wrapping_add(1);
-                ring.out.resize(len, PairOut::ZERO);
-                ring.parts
-                    .resize(if budget { len } else { 0 }, PairParts::ZERO);
-            }
-        }
         let plan = &s.plan;
+        let tasks = plan.tasks();
+        s.spills.resize_with(tasks, Vec::new);
+        s.task_touching.resize(tasks, 0);
         let Particles {
             x,
             v,
@@ -627,136 +612,119 @@ impl<const D: usize> Simulation<D> {
         let t = self.time;
         let gravity = self.config.gravity;
         let drag = self.config.drag;
-        let pair_kernel = |out: &mut PairOut<D>,
-                           parts: Option<&mut PairParts<D>>,
-                           touch: &mut u8,
-                           roll: &mut Vector3<f64>,
-                           h: &mut Vect<D>,
-                           rh: &mut Vector3<f64>,
-                           i: usize,
-                           j: usize| {
-            let (ri, rj) = (radius[i], radius[j]);
-            match Geometry::pair(
-                &x[i], &x[j], &v[i], &v[j], &omega[i], &omega[j], ri, rj, mass[i], mass[j],
-            ) {
-                None => {
-                    reset_history(h);
-                    *touch = 0;
-                    if R::HISTORY {
-                        reset_history(rh);
+        // The law of one pair (i, j); None when out of contact (its histories reset).
+        let pair_kernel =
+            |h: &mut Vect<D>, rh: &mut Vector3<f64>, i: usize, j: usize| -> Option<PairRes<D>> {
+                let (ri, rj) = (radius[i], radius[j]);
+                match Geometry::pair(
+                    &x[i], &x[j], &v[i], &v[j], &omega[i], &omega[j], ri, rj, mass[i], mass[j],
+                ) {
+                    None => {
+                        reset_history(h);
+                        if R::HISTORY {
+                            reset_history(rh);
+                        }
+                        None
+                    }
+                    Some(g) => {
+                        let it: Interaction<D> = interact(
+                            &cp,
+                            &slots,
+                            &g,
+                            || pair_area(g.r, ri, rj),
+                            || omega[i] - omega[j],
+                            h,
+                            rh,
+                            dt,
+                            update,
+                        );
+                        Some(PairRes {
+                            force: it.force,
+                            cross: it.n_cross_ft,
+                            parts: PairParts {
+                                damping: it.damping,
+                                tangential: it.tangential,
+                                cohesion: it.cohesion,
+                            },
+                            roll: it.rolling,
+                        })
                     }
                 }
-                Some(g) => {
-                    *touch = 1;
-                    let it: Interaction<D> = interact(
-                        &cp,
-                        &slots,
-                        &g,
-                        || pair_area(g.r, ri, rj),
-                        || omega[i] - omega[j],
-                        h,
-                        rh,
-                        dt,
-                        update,
-                    );
-                    *out = PairOut {
-                        force: it.force,
-                        cross: it.n_cross_ft,
-                    };
-                    if let Some(parts) = parts {
-                        *parts = PairParts {
-                            damping: it.damping,
-                            tangential: it.tangential,
-                            cohesion: it.cohesion,
-                        };
-                    }
-                    if R::ACTIVE {
-                        *roll = it.rolling;
-                    }
+            };
+        // Adds a pair's result to one of its particles (q within the range of `po`): the
+        // pair's i receives +F and −M, its j −F and +M; both n × F_t.
+        let add = |po: &mut PartsMut<'_, D>, q: usize, i_side: bool, r: &PairRes<D>| {
+            if i_side {
+                po.f[q] += r.force;
+                if R::ACTIVE {
+                    po.troll[q] -= r.roll;
+                }
+                if budget {
+                    let b = &mut po.parts[q];
+                    b.damping += r.parts.damping;
+                    b.tangential += r.parts.tangential;
+                    b.cohesion += r.parts.cohesion;
+                }
+            } else {
+                po.f[q] -= r.force;
+                if R::ACTIVE {
+                    po.troll[q] += r.roll;
+                }
+                if budget {
+                    let b = &mut po.parts[q];
+                    b.damping -= r.parts.damping;
+                    b.tangential -= r.parts.tangential;
+                    b.cohesion -= r.parts.cohesion;
                 }
             }
+            po.torque[q] += r.cross;
         };
-        // The pair kernel in batches ([`contact::batch`]): the touching pairs of `k..k2` (list
-        // indices; `k0` is the first pair of `pm`) are gathered LANES at a time, evaluated in
-        // structure-of-arrays form and scattered back, with the same bits as `pair_kernel`.
-        // Not for rolling models, whose per-contact torque state stays in `pair_kernel`.
-        let batch_pairs = |bt: &mut Batch<D>,
-                           touch: &mut [u8],
-                           hist: &mut [Vect<D>],
-                           res: &mut Res<'_, D>,
-                           mask: usize,
-                           k: usize,
-                           k2: usize,
-                           k0: usize|
-         -> usize {
-            let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], res: &mut Res<'_, D>| {
-                batch::eval(bt, &cp, &slots, dt, update);
-                for l in 0..bt.len {
-                    let q = bt.slot[l] as usize;
-                    let w = q & mask;
-                    res.out[w] = PairOut {
-                        force: Vect::<D>::from_fn(|c, _| bt.force[c][l]),
-                        cross: Vector3::from_fn(|c, _| bt.cross[c][l]),
-                    };
-                    if let Some(parts) = res.parts.get_mut(w) {
-                        *parts = PairParts {
-                            damping: Vect::<D>::from_fn(|c, _| bt.damping[c][l]),
-                            tangential: Vect::<D>::from_fn(|c, _| bt.tangential[c][l]),
-                            cohesion: Vect::<D>::from_fn(|c, _| bt.cohesion[c][l]),
-                        };
-                    }
-                    hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
-                }
-                bt.len = 0;
-            };
-            let mut touching = 0;
-            for kk in k..k2 {
-                let q = kk - k0;
-                let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                // Geometry::pair's test, on the same values.
-                let del = x[i] - x[j];
-                let rsq = del.norm_squared();
-                let radsum = radius[i] + radius[j];
-                // Not `rsq < radsum²`: a NaN goes on to the law, as in Geometry::pair.
-                let hit = !matches!(
-                    rsq.partial_cmp(&(radsum * radsum)),
-                    Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
-                );
-                touch[q] = hit as u8;
-                touching += hit as usize;
-                if !hit {
-                    reset_history(&mut hist[q]);
+        // Phase 1: the cross pairs of each range (partner beyond the range), in list order.
+        let cross_phase = |task: usize, pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
+            out.clear();
+            let (k0, k1, a1) = (plan.pairs[task], plan.pairs[task + 1], plan.parts[task + 1]);
+            let mut no_rh = Vector3::zeros();
+            for kk in plan.cross[task]..k1 {
+                if partner(pi, pj, kk) < a1 {
                     continue;
                 }
-                let l = bt.len;
-                bt.slot[l] = q as u32;
-                bt.rsq[l] = rsq;
-                let vr = v[i] - v[j];
-                let h = &hist[q];
-                for c in 0..D {
-                    bt.del[c][l] = del[c];
-                    bt.vr[c][l] = vr[c];
-                    bt.s[c][l] = h[c];
-                }
-                for c in 0..3 {
-                    bt.wi[c][l] = omega[i][c];
-                    bt.wj[c][l] = omega[j][c];
-                }
-                (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
-                (bt.mi[l], bt.mj[l]) = (mass[i], mass[j]);
-                bt.len += 1;
-                if bt.len == LANES {
-                    flush(bt, hist, res);
+                let q = kk - k0;
+                let rh = if R::HISTORY {
+                    &mut pm.rhist[q]
+                } else {
+                    &mut no_rh
+                };
+                let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                if let Some(res) = pair_kernel(&mut pm.hist[q], rh, i, j) {
+                    out.push(Spill { k: kk as u32, res });
                 }
             }
-            if bt.len > 0 {
-                flush(bt, hist, res);
-            }
-            touching
         };
-        let gather = GatherIn {
-            entries: &nl.entries,
-            offsets: &nl.offsets,
+        let pairs = PairsMut {
+            hist: &mut nl.hist,
+            rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
+        };
+        schedule::for_ranges(plan, 0, tasks, pairs, (), &mut s.spills, &cross_phase);
+        let spills = &s.spills;
+        // A range's sums start at zero, then take the cross pairs of earlier ranges that reach
+        // into it (in range order, each in list order: their order in the serial walk).
+        let start = |task: usize, po: &mut PartsMut<'_, D>| {
+            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+            po.f.fill(Vect::<D>::zeros());
+            po.torque.fill(Vector3::zeros());
+            po.parts.fill(PairParts::ZERO);
+            po.troll.fill(Vector3::zeros());
+            for from in &spills[..task] {
+                for sp in from {
+                    let kk = sp.k as usize;
+                    let b = partner(pi, pj, kk);
+                    if (a0..a1).contains(&b) {
+                        add(po, b - a0, b == pi[kk] as usize, &sp.res);
+                    }
+                }
+            }
+        };
+        let walls_in = WallsIn {
             walls,
             t,
             dt,
@@ -768,201 +736,255 @@ impl<const D: usize> Simulation<D> {
             mass,
             update,
             budget,
-            skip_untouched: sparse,
         };
-        let part_kernel =
-            |a: usize, view: &PairsView<'_, D>, out: &mut PartsMut<'_, D>, q: usize| {
-                let wh = &mut out.wh[q * stride..(q + 1) * stride];
-                let whr: &mut [Vector3<f64>] = if R::HISTORY {
-                    &mut out.whr[q * stride..(q + 1) * stride]
-                } else {
-                    &mut []
-                };
-                let ContactSum {
-                    mut f,
-                    mut torque,
-                    troll,
-                    fd,
-                    ft,
-                    fc,
-                    wall_in,
-                } = contact_sum(&gather, view, &slots, a, wh, whr);
-                let r = radius[a];
-                let mut f_drag = Vect::<D>::zeros();
-                if G {
-                    if let Some(gr) = &gravity {
-                        f += gr.force(mass[a]);
-                    }
-                }
-                if DR {
-                    if let Some(dr) = &drag {
-                        f_drag = dr.force(r, &v[a]);
-                        f += f_drag;
-                    }
-                }
-                let torque_t = torque;
-                if R::ACTIVE {
-                    torque += troll;
-                }
-                out.f[q] = f;
-                out.torque[q] = torque;
-                if update && budget {
-                    // Powers at the full-step velocity v_n = v_{n-1/2} + ½Δt F_n/m: with it the
-                    // booked work telescopes exactly with velocity Verlet's kinetic energy.
-                    let dtf = 0.5 * dt;
-                    let m = mass[a];
-                    let v_full = v[a] + f * (dtf / m);
-                    let w_full = omega[a] + torque * (dtf / (INERTIA_FACTOR * r * r * m));
-                    out.pp[q] = [
-                        -fd.dot(&v_full),
-                        -(ft.dot(&v_full) + torque_t.dot(&w_full)),
-                        -fc.dot(&v_full),
-                        -f_drag.dot(&v_full),
-                        wall_in,
-                    ];
-                    if R::ACTIVE {
-                        out.proll[q] = -troll.dot(&w_full);
-                    }
-                }
+        // A particle whose contacts are all added: its walls, gravity, drag, and its powers.
+        let part_kernel = |a: usize, out: &mut PartsMut<'_, D>, q: usize| {
+            let wh = &mut out.wh[q * stride..(q + 1) * stride];
+            let whr: &mut [Vector3<f64>] = if R::HISTORY {
+                &mut out.whr[q * stride..(q + 1) * stride]
+            } else {
+                &mut []
             };
-        // Sums the particles from `g` up to `e` (of the range starting at `a0`), whose pairs
-        // are all done; both walks call it after each block.
-        let sum_done = |g: &mut usize,
-                        e: usize,
-                        a0: usize,
-                        view: &PairsView<'_, D>,
-                        po: &mut PartsMut<'_, D>| {
-            while *g < e {
-                part_kernel(*g, view, po, *g - a0);
-                *g += 1;
+            let pairs = PairSums {
+                f: out.f[q],
+                cross: out.torque[q],
+                troll: if R::ACTIVE {
+                    out.troll[q]
+                } else {
+                    Vector3::zeros()
+                },
+                parts: if budget {
+                    out.parts[q]
+                } else {
+                    PairParts::ZERO
+                },
+            };
+            let ContactSum {
+                mut f,
+                mut torque,
+                troll,
+                fd,
+                ft,
+                fc,
+                wall_in,
+            } = wall_sum(&walls_in, &slots, a, pairs, wh, whr);
+            let r = radius[a];
+            let mut f_drag = Vect::<D>::zeros();
+            if G {
+                if let Some(gr) = &gravity {
+                    f += gr.force(mass[a]);
+                }
+            }
+            if DR {
+                if let Some(dr) = &drag {
+                    f_drag = dr.force(r, &v[a]);
+                    f += f_drag;
+                }
+            }
+            let torque_t = torque;
+            if R::ACTIVE {
+                torque += troll;
+            }
+            out.f[q] = f;
+            out.torque[q] = torque;
+            if update && budget {
+                // Powers at the full-step velocity v_n = v_{n-1/2} + ½Δt F_n/m: with it the
+                // booked work telescopes exactly with velocity Verlet's kinetic energy.
+                let dtf = 0.5 * dt;
+                let m = mass[a];
+                let v_full = v[a] + f * (dtf / m);
+                let w_full = omega[a] + torque * (dtf / (INERTIA_FACTOR * r * r * m));
+                out.pp[q] = [
+                    -fd.dot(&v_full),
+                    -(ft.dot(&v_full) + torque_t.dot(&w_full)),
+                    -fc.dot(&v_full),
+                    -f_drag.dot(&v_full),
+                    wall_in,
+                ];
+                if R::ACTIVE {
+                    out.proll[q] = -troll.dot(&w_full);
+                }
             }
         };
-        // Phase 1: each range walks its particles block by block: the pairs the block owns, then
-        // the block's interior particles, whose pairs are all done. The sparse form: the scalar
-        // kernel, each result to the full list.
+        // A cross pair met in its owner's walk: its owner's side, from the spill (`c` is the
+        // cursor into the range's spills, which are in list order; a cross pair out of contact
+        // has none).
+        let cross_owner =
+            |kk: usize, mine: &[Spill<D>], c: &mut usize, po: &mut PartsMut<'_, D>, a0: usize| {
+                if let Some(sp) = mine.get(*c).filter(|sp| sp.k as usize == kk) {
+                    let o = owner(kk);
+                    add(po, o - a0, o == pi[kk] as usize, &sp.res);
+                    *c += 1;
+                }
+            };
+        // Phase 2, the sparse form: each range walks its particles block by block: the pairs
+        // the block owns (the scalar kernel), then the block's particles, whose contacts are
+        // then all added.
         let walk_sparse =
-            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, _: &mut Ring<D>| {
+            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, touching: &mut usize| {
                 let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
                 let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-                let (mut e, mut k, mut g) = (a0, k0, plan.interior[task]);
-                let (mut no_roll, mut no_rh) = (Vector3::zeros(), Vector3::zeros());
+                let kc = plan.cross[task];
+                let mine = &spills[task][..];
+                start(task, &mut po);
+                let (mut e, mut k, mut c) = (a0, k0, 0);
+                let mut count = mine.len();
+                let mut no_rh = Vector3::zeros();
+                let mut one = |kk: usize, po: &mut PartsMut<'_, D>, count: &mut usize| {
+                    let q = kk - k0;
+                    let rh = if R::HISTORY {
+                        &mut pm.rhist[q]
+                    } else {
+                        &mut no_rh
+                    };
+                    let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                    if let Some(r) = pair_kernel(&mut pm.hist[q], rh, i, j) {
+                        *count += 1;
+                        add(po, i - a0, true, &r);
+                        add(po, j - a0, false, &r);
+                    }
+                };
+                while e < a1 {
+                    let e2 = (e + BLOCK).min(a1);
+                    let k2 = Plan::first_owned(owner, k, k1, e2);
+                    // No cross pair before kc.
+                    let mid = kc.clamp(k, k2);
+                    for kk in k..mid {
+                        one(kk, &mut po, &mut count);
+                    }
+                    for kk in mid..k2 {
+                        if partner(pi, pj, kk) >= a1 {
+                            cross_owner(kk, mine, &mut c, &mut po, a0);
+                        } else {
+                            one(kk, &mut po, &mut count);
+                        }
+                    }
+                    k = k2;
+                    for a in e..e2 {
+                        part_kernel(a, &mut po, a - a0);
+                    }
+                    e = e2;
+                }
+                *touching = count;
+            };
+        // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
+        // first flushes the batch, so that the sums keep the list order.
+        let walk_dense =
+            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, touching: &mut usize| {
+                let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+                let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
+                let kc = plan.cross[task];
+                let mine = &spills[task][..];
+                start(task, &mut po);
+                let hist = pm.hist;
+                let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
+                    if bt.len == 0 {
+                        return;
+                    }
+                    // The rest of the inputs, for the lanes kept.
+                    for l in 0..bt.len {
+                        let kk = k0 + bt.slot[l] as usize;
+                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                        let vr = v[i] - v[j];
+                        for c in 0..D {
+                            bt.vr[c][l] = vr[c];
+                        }
+                        for c in 0..3 {
+                            bt.wi[c][l] = omega[i][c];
+                            bt.wj[c][l] = omega[j][c];
+                        }
+                        (bt.mi[l], bt.mj[l]) = (mass[i], mass[j]);
+                    }
+                    batch::eval(bt, &cp, &slots, dt, update);
+                    for l in 0..bt.len {
+                        let q = bt.slot[l] as usize;
+                        let kk = k0 + q;
+                        let r = PairRes {
+                            force: Vect::<D>::from_fn(|c, _| bt.force[c][l]),
+                            cross: Vector3::from_fn(|c, _| bt.cross[c][l]),
+                            parts: if budget {
+                                PairParts {
+                                    damping: Vect::<D>::from_fn(|c, _| bt.damping[c][l]),
+                                    tangential: Vect::<D>::from_fn(|c, _| bt.tangential[c][l]),
+                                    cohesion: Vect::<D>::from_fn(|c, _| bt.cohesion[c][l]),
+                                }
+                            } else {
+                                PairParts::ZERO
+                            },
+                            roll: Vector3::zeros(),
+                        };
+                        add(po, pi[kk] as usize - a0, true, &r);
+                        add(po, pj[kk] as usize - a0, false, &r);
+                        hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
+                    }
+                    bt.len = 0;
+                };
+                let mut bt = Batch::<D>::default();
+                let (mut e, mut k, mut c) = (a0, k0, 0);
+                let mut count = mine.len();
                 while e < a1 {
                     let e2 = (e + BLOCK).min(a1);
                     let k2 = Plan::first_owned(owner, k, k1, e2);
                     for kk in k..k2 {
                         let q = kk - k0;
-                        let roll = if R::ACTIVE {
-                            &mut pm.roll[q]
-                        } else {
-                            &mut no_roll
-                        };
-                        let rh = if R::HISTORY {
-                            &mut pm.rhist[q]
-                        } else {
-                            &mut no_rh
-                        };
-                        pair_kernel(
-                            &mut pm.out[q],
-                            pm.parts.get_mut(q),
-                            &mut pm.touch[q],
-                            roll,
-                            &mut pm.hist[q],
-                            rh,
-                            pi[kk] as usize,
-                            pj[kk] as usize,
-                        );
-                    }
-                    k = k2;
-                    e = e2;
-                    // Every particle before e now has all its pairs done.
-                    if g < e {
-                        let view = PairsView {
-                            out: pm.out,
-                            parts: pm.parts,
-                            touch: pm.touch,
-                            roll: pm.roll,
-                            base: k0,
-                            mask: usize::MAX,
-                        };
-                        sum_done(&mut g, e, a0, &view, &mut po);
-                    }
-                }
-            };
-        // The dense form (no rolling model): the batched kernel, the results to the task's ring
-        // (and those a band reads to the full list as well).
-        let walk_dense = |task: usize,
-                          pm: PairsMut<'_, D>,
-                          mut po: PartsMut<'_, D>,
-                          ring: &mut Ring<D>| {
-            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
-            let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-            let (mut e, mut k, mut g) = (a0, k0, plan.interior[task]);
-            let mask = plan.ring_mask[task];
-            // Pairs a band reads (list indices outside head..tail) also go to the full list.
-            let (head, tail) = (plan.head[task] - k0, plan.tail[task] - k0);
-            let PairsMut {
-                out,
-                parts,
-                touch,
-                hist,
-                ..
-            } = pm;
-            // The pair results go to the ring, or straight to the full list when the ring
-            // would be no smaller (mask = usize::MAX).
-            let (mut res, mut keep) = if mask == usize::MAX {
-                (Res { out, parts }, None)
-            } else {
-                let r = Res {
-                    out: &mut ring.out[..],
-                    parts: &mut ring.parts[..],
-                };
-                (r, Some(Res { out, parts }))
-            };
-            let mut bt = Batch::<D>::default();
-            let mut touching = 0;
-            while e < a1 {
-                let e2 = (e + BLOCK).min(a1);
-                let k2 = Plan::first_owned(owner, k, k1, e2);
-                touching += batch_pairs(&mut bt, touch, hist, &mut res, mask, k, k2, k0);
-                // Keep what a band will read.
-                if let Some(full) = keep.as_mut() {
-                    for q in (k - k0..head.min(k2 - k0)).chain(tail.max(k - k0)..k2 - k0) {
-                        let w = q & mask;
-                        full.out[q] = res.out[w];
-                        if let (Some(to), Some(from)) = (full.parts.get_mut(q), res.parts.get(w)) {
-                            *to = *from;
+                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                        if kk >= kc && i.max(j) >= a1 {
+                            flush(&mut bt, hist, &mut po);
+                            cross_owner(kk, mine, &mut c, &mut po, a0);
+                            continue;
+                        }
+                        // Geometry::pair's test, on the same values. Branch-free: the pair's
+                        // inputs are written to the next free lane whether it touches or not,
+                        // and the lane is kept (len advanced) only if it does; in a dense
+                        // packing a branch on the test would be mispredicted about half the
+                        // time.
+                        let del = x[i] - x[j];
+                        let rsq = del.norm_squared();
+                        let radsum = radius[i] + radius[j];
+                        // Not `rsq < radsum²`: a NaN goes on to the law, as in Geometry::pair.
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                        let hit = !(rsq >= radsum * radsum);
+                        let h = hist[q];
+                        // bt.len < LANES here (a full batch is flushed at once); the mask only
+                        // tells the compiler so, sparing the bounds checks.
+                        let l = bt.len % LANES;
+                        bt.slot[l] = q as u32;
+                        bt.rsq[l] = rsq;
+                        for c in 0..D {
+                            bt.del[c][l] = del[c];
+                            bt.s[c][l] = h[c];
+                        }
+                        (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
+                        bt.len += usize::from(hit);
+                        count += usize::from(hit);
+                        // A pair that left contact resets its history to +0 (rare: only when
+                        // it is not +0 already, as `reset_history`).
+                        let set = h.iter().fold(0u64, |acc, c| acc | c.to_bits());
+                        if !hit & (set != 0) {
+                            hist[q] = Vect::<D>::zeros();
+                        }
+                        if bt.len == LANES {
+                            flush(&mut bt, hist, &mut po);
                         }
                     }
+                    flush(&mut bt, hist, &mut po);
+                    k = k2;
+                    for a in e..e2 {
+                        part_kernel(a, &mut po, a - a0);
+                    }
+                    e = e2;
                 }
-                k = k2;
-                e = e2;
-                // Every particle before e now has all its pairs done.
-                if g < e {
-                    let view = PairsView {
-                        out: res.out,
-                        parts: res.parts,
-                        touch,
-                        roll: &[],
-                        base: k0,
-                        mask,
-                    };
-                    sum_done(&mut g, e, a0, &view, &mut po);
-                }
-            }
-            ring.touching = touching;
-        };
-        let rhist: &mut [Vector3<f64>] = if R::HISTORY { &mut nl.rhist } else { &mut [] };
+                *touching = count;
+            };
         let pairs = PairsMut {
-            out: &mut s.pair,
-            parts: &mut s.pair_parts,
-            touch: &mut s.touch,
-            roll: if R::ACTIVE { &mut s.pair_roll } else { &mut [] },
             hist: &mut nl.hist,
-            rhist,
+            rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
         };
-        let mut parts = PartsMut {
+        let parts = PartsMut {
             f,
             torque,
+            parts: &mut s.part_parts,
+            troll: &mut s.part_troll,
             wh: &mut self.wall_hist,
             whr: if R::HISTORY {
                 &mut self.wall_rhist
@@ -970,38 +992,17 @@ impl<const D: usize> Simulation<D> {
                 &mut []
             },
             pp: &mut s.part_power,
-            proll: if R::ACTIVE { &mut s.part_roll } else { &mut [] },
+            proll: &mut s.part_roll,
             stride,
         };
-        let tasks = plan.tasks();
+        let counts = &mut s.task_touching;
         if sparse {
-            let rings = &mut s.rings;
-            schedule::for_ranges(plan, 0, tasks, pairs, parts.reborrow(), rings, &walk_sparse);
-            if !R::ACTIVE {
-                // The touching pairs, for the next evaluation's choice of form.
-                s.touching = s.touch.iter().map(|&t| u64::from(t)).sum::<u64>() as f64;
-            }
+            schedule::for_ranges(plan, 0, tasks, pairs, parts, counts, &walk_sparse);
         } else {
-            let rings = &mut s.rings;
-            schedule::for_ranges(plan, 0, tasks, pairs, parts.reborrow(), rings, &walk_dense);
-            s.touching = s.rings.iter().map(|r| r.touching as f64).sum();
+            schedule::for_ranges(plan, 0, tasks, pairs, parts, counts, &walk_dense);
         }
-        // Phase 2: the bands, whose partners may lie in another range, now that every pair is
-        // done.
-        let view = PairsView {
-            out: &s.pair,
-            parts: &s.pair_parts,
-            touch: &s.touch,
-            roll: &s.pair_roll,
-            base: 0,
-            mask: usize::MAX,
-        };
-        let band = |a0: usize, mut po: PartsMut<'_, D>| {
-            for q in 0..po.f.len() {
-                part_kernel(a0 + q, &view, &mut po, q);
-            }
-        };
-        schedule::for_bands(&plan.bands, 0, parts, &band);
+        // The touching pairs, for the next evaluation's choice of form.
+        s.touching = s.task_touching.iter().sum::<usize>() as f64;
         if update && budget {
             let part = fixed_sum(&s.part_power);
             self.work.normal_damping += part[0] * dt;
@@ -1239,10 +1240,8 @@ impl<const D: usize> Simulation<D> {
     }
 }
 
-/// Read-only inputs of [`contact_sum`].
-struct GatherIn<'a, const D: usize> {
-    entries: &'a [u32],
-    offsets: &'a [u32],
+/// Read-only inputs of [`wall_sum`].
+struct WallsIn<'a, const D: usize> {
     walls: &'a [Wall<D>],
     t: f64,
     dt: f64,
@@ -1255,58 +1254,24 @@ struct GatherIn<'a, const D: usize> {
     update: bool,
     /// Whether the energy budget is tracked (the force parts and the wall power summed).
     budget: bool,
-    /// Skip the pairs out of contact with a branch instead of weighting them by 0: cheaper
-    /// when most listed pairs are out of contact (the branch is then mostly predicted, and
-    /// their results need not be loaded). Either way gives the same bits.
-    skip_untouched: bool,
 }
 
-/// The pair results a particle kernel reads: pairs `base..base + out.len()` of the list.
-struct PairsView<'a, const D: usize> {
-    out: &'a [PairOut<D>],
-    /// Empty when the energy budget is not tracked.
-    parts: &'a [PairParts<D>],
-    touch: &'a [u8],
-    /// Empty without a rolling model.
-    roll: &'a [Vector3<f64>],
-    /// Pair k's touch flag is `touch[k - base]`, its results `out[(k - base) & mask]` (the
-    /// walk's ring, or the full list with mask = usize::MAX).
-    base: usize,
-    mask: usize,
-}
-
-/// Per-pair storage of a contiguous run of pairs (the unused rolling arrays empty).
+/// Per-pair storage of a contiguous run of pairs (the rolling histories empty unless kept).
 struct PairsMut<'a, const D: usize> {
-    out: &'a mut [PairOut<D>],
-    parts: &'a mut [PairParts<D>],
-    touch: &'a mut [u8],
-    roll: &'a mut [Vector3<f64>],
     hist: &'a mut [Vect<D>],
     rhist: &'a mut [Vector3<f64>],
 }
 
 impl<const D: usize> Split for PairsMut<'_, D> {
     fn split_at(self, at: usize) -> (Self, Self) {
-        let (o0, o1) = self.out.split_at_mut(at);
-        let (b0, b1) = split_used(self.parts, at);
-        let (t0, t1) = self.touch.split_at_mut(at);
-        let (r0, r1) = split_used(self.roll, at);
         let (h0, h1) = self.hist.split_at_mut(at);
         let (q0, q1) = split_used(self.rhist, at);
         (
             Self {
-                out: o0,
-                parts: b0,
-                touch: t0,
-                roll: r0,
                 hist: h0,
                 rhist: q0,
             },
             Self {
-                out: o1,
-                parts: b1,
-                touch: t1,
-                roll: r1,
                 hist: h1,
                 rhist: q1,
             },
@@ -1314,10 +1279,16 @@ impl<const D: usize> Split for PairsMut<'_, D> {
     }
 }
 
-/// Per-particle outputs of a contiguous run of particles (the unused rolling arrays empty).
+/// Per-particle sums and outputs of a contiguous run of particles (the unused budget and
+/// rolling arrays empty). `f` and `torque` hold the pair sums (the force and n × F_t) until
+/// the particle kernel replaces them by the particle's force and torque.
 struct PartsMut<'a, const D: usize> {
     f: &'a mut [Vect<D>],
     torque: &'a mut [Vector3<f64>],
+    /// The budget's parts of the pair forces, summed.
+    parts: &'a mut [PairParts<D>],
+    /// The rolling torques of the pairs, summed.
+    troll: &'a mut [Vector3<f64>],
     /// Wall histories, `stride` per particle.
     wh: &'a mut [Vect<D>],
     whr: &'a mut [Vector3<f64>],
@@ -1326,25 +1297,13 @@ struct PartsMut<'a, const D: usize> {
     stride: usize,
 }
 
-impl<const D: usize> PartsMut<'_, D> {
-    fn reborrow(&mut self) -> PartsMut<'_, D> {
-        PartsMut {
-            f: self.f,
-            torque: self.torque,
-            wh: self.wh,
-            whr: self.whr,
-            pp: self.pp,
-            proll: self.proll,
-            stride: self.stride,
-        }
-    }
-}
-
 impl<const D: usize> Split for PartsMut<'_, D> {
     fn split_at(self, at: usize) -> (Self, Self) {
         let st = self.stride;
         let (f0, f1) = self.f.split_at_mut(at);
         let (t0, t1) = self.torque.split_at_mut(at);
+        let (b0, b1) = split_used(self.parts, at);
+        let (l0, l1) = split_used(self.troll, at);
         let (w0, w1) = self.wh.split_at_mut(at * st);
         let (r0, r1) = split_used(self.whr, at * st);
         let (p0, p1) = split_used(self.pp, at);
@@ -1353,6 +1312,8 @@ impl<const D: usize> Split for PartsMut<'_, D> {
             Self {
                 f: f0,
                 torque: t0,
+                parts: b0,
+                troll: l0,
                 wh: w0,
                 whr: r0,
                 pp: p0,
@@ -1362,6 +1323,8 @@ impl<const D: usize> Split for PartsMut<'_, D> {
             Self {
                 f: f1,
                 torque: t1,
+                parts: b1,
+                troll: l1,
                 wh: w1,
                 whr: r1,
                 pp: p1,
@@ -1377,7 +1340,18 @@ fn split_used<T>(v: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
     v.split_at_mut(if v.is_empty() { 0 } else { at })
 }
 
-/// The contacts of one particle, summed: pairs in partner-id order, then the walls in order.
+/// A particle's pair contacts, summed in partner-index order.
+struct PairSums<const D: usize> {
+    f: Vect<D>,
+    /// Σ n × F_t.
+    cross: Vector3<f64>,
+    /// The rolling torques (zero without a rolling model).
+    troll: Vector3<f64>,
+    /// The budget's parts (zero when it is not tracked).
+    parts: PairParts<D>,
+}
+
+/// The contacts of one particle, summed: pairs in partner-index order, then the walls in order.
 struct ContactSum<const D: usize> {
     /// Total contact force.
     f: Vect<D>,
@@ -1393,89 +1367,28 @@ struct ContactSum<const D: usize> {
     wall_in: f64,
 }
 
-/// Sums the contacts of particle `a` (pair forces from the pair pass, then its wall contacts,
-/// updating its wall histories `wh` and wall rolling histories `whr`). Generic over the contact
-/// slots only and kept out of line, so that the particle pass's gravity/drag instances share it:
-/// it is compiled once per contact law.
+/// Adds the wall contacts of particle `a` to its pair sums, updating its wall histories `wh`
+/// and wall rolling histories `whr`. Generic over the contact slots only and kept out of line,
+/// so that the particle pass's gravity/drag instances share it: it is compiled once per
+/// contact law.
 #[inline(never)]
-fn contact_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
-    gi: &GatherIn<'_, D>,
-    pv: &PairsView<'_, D>,
+fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
+    gi: &WallsIn<'_, D>,
     slots: &Slots<C, R, Dm, N>,
     a: usize,
+    pairs: PairSums<D>,
     wh: &mut [Vect<D>],
     whr: &mut [Vector3<f64>],
 ) -> ContactSum<D> {
     let (x, v, omega, mass) = (gi.x, gi.v, gi.omega, gi.mass);
     let (t, dt, cp) = (gi.t, gi.dt, gi.cp);
-    let mut f = Vect::<D>::zeros();
-    let mut cross = Vector3::zeros();
-    // Parts of the force, for the energy budget.
-    let mut fd = Vect::<D>::zeros();
-    let mut ft = Vect::<D>::zeros();
-    let mut fc = Vect::<D>::zeros();
-    // Rolling torque on this particle (only with a rolling model).
-    let mut troll = Vector3::zeros();
-    let pairs = &gi.entries[gi.offsets[a] as usize..gi.offsets[a + 1] as usize];
-    if gi.skip_untouched {
-        for &e in pairs {
-            let k = (e & !J_ROLE) as usize - pv.base;
-            // A pair out of contact adds nothing (its PairOut is stale, not zero).
-            if pv.touch[k] == 0 {
-                continue;
-            }
-            let k = k & pv.mask;
-            let o = &pv.out[k];
-            if e & J_ROLE != 0 {
-                f -= o.force;
-                if R::ACTIVE {
-                    troll += pv.roll[k];
-                }
-                if gi.budget {
-                    let b = &pv.parts[k];
-                    fd -= b.damping;
-                    ft -= b.tangential;
-                    fc -= b.cohesion;
-                }
-            } else {
-                f += o.force;
-                if R::ACTIVE {
-                    troll -= pv.roll[k];
-                }
-                if gi.budget {
-                    let b = &pv.parts[k];
-                    fd += b.damping;
-                    ft += b.tangential;
-                    fc += b.cohesion;
-                }
-            }
-            cross += o.cross;
-        }
-    } else {
-        // Branch-free, the same sums: the partner's side weighted by −1 (f + (−1)·x is f − x
-        // exactly), a pair out of contact by 0 (its results are stale but finite, and ±0 added
-        // to a sum that starts at +0 changes no bit). In a dense packing the roles and the
-        // touching pattern are data-dependent branches that a CPU mispredicts; the stale
-        // results come from the ring, in cache.
-        for &e in pairs {
-            let k = (e & !J_ROLE) as usize - pv.base;
-            let on = f64::from(pv.touch[k]);
-            let sgn = if e & J_ROLE != 0 { -on } else { on };
-            let k = k & pv.mask;
-            let o = &pv.out[k];
-            f += o.force * sgn;
-            cross += o.cross * on;
-            if R::ACTIVE {
-                troll -= pv.roll[k] * sgn;
-            }
-            if gi.budget {
-                let b = &pv.parts[k];
-                fd += b.damping * sgn;
-                ft += b.tangential * sgn;
-                fc += b.cohesion * sgn;
-            }
-        }
-    }
+    let PairSums {
+        mut f,
+        cross,
+        mut troll,
+        parts,
+    } = pairs;
+    let (mut fd, mut ft, mut fc) = (parts.damping, parts.tangential, parts.cohesion);
     let r = gi.radius[a];
     let mut torque = cross * -r;
     let mut wall_in = 0.0;

@@ -1,8 +1,9 @@
 //! Results must not depend on the thread count or on the neighbour skin (SPEC §2, issue 2):
 //! a collapsing 10⁴-sphere pile, 2000 steps with list rebuilds and re-sorts happening, run with
 //! 1, 2, 3 and 7 threads must give bit-identical positions; skin 0.1 d and 0.4 d must agree to
-//! 1e-12 (by construction they agree bit for bit: each particle sums its contacts in partner-id
-//! order, and pairs beyond contact add exact zeros).
+//! 1e-12 (by construction they agree bit for bit: each particle sums its contacts in the order
+//! of its partners' array index, the arrays are re-sorted on a schedule that does not involve
+//! the skin, and pairs beyond contact add nothing).
 //! Cost: 6 runs × 2·10⁷ particle-steps, about 30 s optimised on 2 cores.
 
 use dem_core::effects::gravity::Gravity;
@@ -50,7 +51,7 @@ fn pile(skin: f64) -> Simulation<3> {
 }
 
 /// Positions ordered by particle id after `steps` steps on `threads` threads.
-fn run(threads: usize, skin: f64, steps: u64) -> (Vec<Vect<3>>, u64) {
+fn run(threads: usize, skin: f64, steps: u64) -> (Vec<Vect<3>>, u64, u64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -60,23 +61,24 @@ fn run(threads: usize, skin: f64, steps: u64) -> (Vec<Vect<3>>, u64) {
         sim.run(steps).unwrap();
         let idx = sim.particles.index_of();
         let x = idx.iter().map(|&k| sim.particles.x[k as usize]).collect();
-        (x, sim.neighbors.builds)
+        (x, sim.neighbors.builds, sim.neighbors.sorts)
     })
 }
 
 #[test]
 fn positions_are_bit_identical_for_1_2_3_7_threads_and_independent_of_skin() {
-    let (x1, builds) = run(1, 0.1 * D_GRAIN, 2000);
+    let (x1, builds, sorts) = run(1, 0.1 * D_GRAIN, 2000);
     assert!(
-        builds > 3,
-        "the test must exercise rebuilds and re-sorts (got {builds})"
+        builds > 3 && sorts > 1,
+        "the test must exercise rebuilds and re-sorts (got {builds}, {sorts})"
     );
     for t in [2, 3, 7] {
-        let (xt, _) = run(t, 0.1 * D_GRAIN, 2000);
+        let (xt, _, _) = run(t, 0.1 * D_GRAIN, 2000);
         let same = x1.iter().zip(&xt).all(|(a, b)| a == b);
         assert!(same, "{t} threads differ from 1 thread");
     }
-    let (x4, builds4) = run(2, 0.4 * D_GRAIN, 2000);
+    let (x4, builds4, sorts4) = run(2, 0.4 * D_GRAIN, 2000);
+    assert_eq!(sorts4, sorts, "the re-sorts must not depend on the skin");
     assert!(builds4 < builds, "a larger skin rebuilds less often");
     let scale = 0.12;
     let worst = x1
@@ -92,9 +94,9 @@ fn positions_are_bit_identical_for_1_2_3_7_threads_and_independent_of_skin() {
 
 /// The force schedule (dem_core::schedule) needs the pairs grouped by owner; a list in another
 /// order (as saved by versions before the schedule: grouped by the first particle) is
-/// regrouped on its first use. Pair order must change no bit: here the pair list of a running
-/// pile is reversed (entries remapped) and both copies run on, on 3 threads (so the bands of
-/// the schedule are used). Cost: 2 × 300 steps of 10⁴ spheres after 400, about 3 s.
+/// put in (owner, partner) order on its first use. Pair order must change no bit: here the
+/// pair list of a running pile is reversed and both copies run on, on 3 threads (so the cross
+/// pairs of the schedule are used). Cost: 2 × 300 steps of 10⁴ spheres after 400, about 3 s.
 #[test]
 fn pair_order_changes_no_bit() {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -110,10 +112,6 @@ fn pair_order_changes_no_bit() {
         nl.pi.reverse();
         nl.pj.reverse();
         nl.hist.reverse();
-        for e in &mut nl.entries {
-            let k = (*e & !dem_core::neighbor::J_ROLE) as usize;
-            *e = (np - 1 - k) as u32 | (*e & dem_core::neighbor::J_ROLE);
-        }
         nl.span = None;
         let owners: Vec<usize> = (0..np)
             .map(|k| dem_core::neighbor::owner(&nl.pi, &nl.pj, k))
@@ -149,13 +147,12 @@ fn pair_order_changes_no_bit() {
 }
 
 /// The dense-contact form of the force pass (most listed pairs in contact: the batched pair
-/// kernel, the rings of recent pair results and the band copies, the weighted gather) must give
-/// the same bits as the sparse form (the scalar kernel, the branching gather), on any thread
-/// count. The pile's lattice is compressed by inflating every radius 30 %, so that most listed
+/// kernel, its flushes around the cross pairs) must give the same bits as the sparse form (the
+/// scalar kernel), on any thread count. The pile's lattice is compressed by inflating every radius 30 %, so that most listed
 /// pairs touch throughout; each run is forced into one form (`Simulation::set_force_form`),
 /// with the energy budget tracked (its force parts go through the rings too). Compared: x, v,
 /// ω, F, torque and the pair histories of every sphere, and the booked works.
-/// Cost: 6 runs × 50 steps of 10⁴ spheres, about 2 s.
+/// Cost: 7 runs × 50 steps of 10⁴ spheres, about 3 s.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
     use dem_core::ForceForm;
@@ -224,7 +221,8 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
         work.normal_damping != 0.0,
         "the budget must book work: {work:?}"
     );
-    for t in [1, 2, 3, 7] {
+    // 64 threads: ranges shorter than the span, so that cross pairs reach past the next range.
+    for t in [1, 2, 3, 7, 64] {
         let (d, w, _) = run_form(t, ForceForm::Dense);
         assert!(
             d == sparse,

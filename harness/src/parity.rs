@@ -21,7 +21,7 @@
 //!
 //! Tolerance: norm-wise relative error per atom (or contact), |a − b| ≤ 1e-10 · max(|b|, floor)
 //! ([`TOL`]). dem-core is not bit-identical to LAMMPS by design: it sums a particle's contacts
-//! in partner-id order and adds the walls before gravity (LAMMPS: gravity, then walls),
+//! in partner-index order and adds the walls before gravity (LAMMPS: gravity, then walls),
 //! normalises the contact normal once (LAMMPS multiplies by rinv/rsqinv), etc. — all at
 //! round-off level (1e-16). The `floor` is there only for entries that are ~0 where round-off of
 //! the larger terms that cancel in them dominates: `floor = FLOOR_FRAC × (largest |b| of that
