@@ -164,7 +164,15 @@ impl<const D: usize> Wall<D> {
                 }
                 let ex = x[0] - center[0];
                 let ey = x[1] - center[1];
-                let rho = (ex * ex + ey * ey).sqrt();
+                let rho2 = ex * ex + ey * ey;
+                // Most particles are well inside the tube: found without the square root by a
+                // test with a margin far beyond round-off, so that every particle it passes on
+                // gets the exact test below.
+                let inner = rc - radius;
+                if inner > 0.0 && rho2 < inner * inner * (1.0 - 1e-9) {
+                    return None;
+                }
+                let rho = rho2.sqrt();
                 let delr = rc - rho;
                 if delr >= radius || rho == 0.0 {
                     return None;
