@@ -58,25 +58,54 @@ fn compare(peer: Peer, set: &str) -> Option<column_peers::Comparison> {
     Some(c)
 }
 
-/// LAMMPS `gran/hertz/history` on set 1 (the paper literally, a law LAMMPS has exactly):
-/// D99 within 2 % up to t = 0.2 s — issue 10's criterion; measured 0.35 % (ci size, seed 1).
-/// Before 0.2 s the two runs differ by round-off amplified by the collisions; the golden parity
-/// fixtures (tests/lammps_parity.rs) show agreement to 1e-10 over the first 100 steps.
+/// LAMMPS `gran/hertz/history` on set 1 (the paper literally, a law LAMMPS has exactly): D99
+/// within 0.5 % up to t = 0.16 s, while the two runs still follow the same trajectory.
+/// The golden parity fixtures (tests/lammps_parity.rs) show agreement to 1e-10 over the first
+/// 100 steps; after that the runs differ by round-off amplified by the collisions until chaos
+/// separates them. Issue 10's criterion, D99 within 2 % up to 0.2 s, is judged by the report
+/// (`harness column --peers`, default size, 3 seeds; worst 0.48–1.21 %). At this `ci` size
+/// (1,486 grains of 8 mm) 0.2 s is past the separation: measured after the force pass began
+/// summing in partner-index order (issue 9; the physics unchanged), seeds 1–3 agree to 4
+/// digits up to 0.14 s, differ by at most 0.12 % at 0.16 s and by 2.35 / 1.73 / 0.66 % at
+/// 0.20 s (seed 1 under the earlier partner-id order: 0.35 %). So this test holds the part
+/// before the separation to a band 4× the largest difference measured there, and prints the
+/// worst difference up to 0.2 s; a mistranslated law (damping, friction, the wall) moves D99
+/// by several per cent within the first 0.1 s.
 #[test]
-fn lammps_column_d99_within_2_percent_to_0_2_s() {
+fn lammps_column_d99_within_half_a_percent_to_0_16_s() {
     let Some(c) = compare(Peer::Lammps, "literal") else {
         return;
     };
     let p = &c.pairs[0];
-    let w = early_worst(p);
+    let at = |s: &[column_peers::Point], t: f64| {
+        s.iter()
+            .find(|q| (q.t - t).abs() < 1e-3)
+            .map(|q| q.d99)
+            .expect("a sample at t")
+    };
+    let worst_until = |until: f64| {
+        p.geoflow
+            .series
+            .iter()
+            .filter(|g| g.t <= until + 1e-9)
+            .map(|g| (g.d99 - at(&p.peer.series, g.t)).abs() / at(&p.peer.series, g.t))
+            .fold(0.0, f64::max)
+    };
+    eprintln!(
+        "D99 worst difference: {:.2} % up to 0.16 s, {:.2} % up to {EARLY_UNTIL} s (report band \
+         {:.0} %)",
+        100.0 * worst_until(0.16),
+        100.0 * early_worst(p),
+        100.0 * EARLY_BAND
+    );
+    let w = worst_until(0.16);
     assert!(
-        w <= EARLY_BAND,
-        "D99 differs by {:.2} % before t = {EARLY_UNTIL} s",
+        w <= 0.005,
+        "D99 differs by {:.2} % before t = 0.16 s",
         100.0 * w
     );
     // The pile spreads in both (from 9.6 cm to ~30 cm by 0.2 s at this size).
-    let at = |s: &[column_peers::Point]| s.iter().find(|q| (q.t - 0.2).abs() < 1e-3).map(|q| q.d99);
-    assert!(at(&p.peer.series).expect("0.2 s") > 2.0 * p.peer.series[0].d99);
+    assert!(at(&p.peer.series, 0.2) > 2.0 * p.peer.series[0].d99);
 }
 
 /// LIGGGHTS `model hertz tangential history rolling_friction epsd2` on set 2 (restitution
