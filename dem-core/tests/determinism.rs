@@ -148,10 +148,11 @@ fn pair_order_changes_no_bit() {
 
 /// The dense-contact form of the force pass (most listed pairs in contact: the batched pair
 /// kernel, its flushes around the cross pairs) must give the same bits as the sparse form (the
-/// scalar kernel), on any thread count. The pile's lattice is compressed by inflating every radius 30 %, so that most listed
-/// pairs touch throughout; each run is forced into one form (`Simulation::set_force_form`),
-/// with the energy budget tracked (its force parts go through the rings too). Compared: x, v,
-/// ω, F, torque and the pair histories of every sphere, and the booked works.
+/// scalar kernel), on any thread count. The pile's lattice is compressed by inflating every
+/// radius 30 %, so that most listed pairs touch throughout; each run is forced into one form
+/// (`Simulation::set_force_form`), with the energy budget tracked (its force parts are added to
+/// the particles too). Compared: x, v, ω, F, torque and the pair histories of every sphere, and
+/// the booked works.
 /// Cost: 7 runs × 50 steps of 10⁴ spheres, about 3 s.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
