@@ -140,10 +140,11 @@ impl<const D: usize> NeighborList<D> {
             &self.hist,
             carry_rolling.then_some(&self.rhist[..]),
         );
+        let r_max = p.max_radius();
         // 2. The re-sort, when due, by (cell, id) on a grid of edge 2 R_max: no skin in it (the
         // keys are unique, so the order is that of any sort).
         if sort || self.x_sort.len() != n {
-            let grid = Grid::new(&p.x, 2.0 * p.max_radius());
+            let grid = Grid::new(&p.x, 2.0 * r_max);
             let mut keys: Vec<(u64, u32)> = (0..n)
                 .into_par_iter()
                 .with_min_len(4096)
@@ -171,7 +172,7 @@ impl<const D: usize> NeighborList<D> {
             }
         }
         // 3. The search grid (edge 2 R_max + skin) and its cells' particles (ascending).
-        let grid = Grid::new(&p.x, 2.0 * p.max_radius() + self.skin);
+        let grid = Grid::new(&p.x, 2.0 * r_max + self.skin);
         let cells: Vec<u32> =
             p.x.par_iter()
                 .with_min_len(4096)

@@ -651,6 +651,16 @@ impl<const D: usize> Simulation<D> {
                     }
                 }
             };
+        // The law of list pair kk, slot q of the task's pair storage `pm`.
+        let law_at = |pm: &mut PairsMut<'_, D>, q: usize, kk: usize| -> Option<PairRes<D>> {
+            let mut no_rh = Vector3::zeros();
+            let rh = if R::HISTORY {
+                &mut pm.rhist[q]
+            } else {
+                &mut no_rh
+            };
+            pair_kernel(&mut pm.hist[q], rh, pi[kk] as usize, pj[kk] as usize)
+        };
         // Adds a pair's result to one of its particles (q within the range of `po`): the
         // pair's i receives +F and −M, its j −F and +M; both n × F_t.
         let add = |po: &mut PartsMut<'_, D>, q: usize, i_side: bool, r: &PairRes<D>| {
@@ -680,22 +690,14 @@ impl<const D: usize> Simulation<D> {
             po.torque[q] += r.cross;
         };
         // Phase 1: the cross pairs of each range (partner beyond the range), in list order.
-        let cross_phase = |task: usize, pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
+        let cross_phase = |task: usize, mut pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
             out.clear();
             let (k0, k1, a1) = (plan.pairs[task], plan.pairs[task + 1], plan.parts[task + 1]);
-            let mut no_rh = Vector3::zeros();
             for kk in plan.cross[task]..k1 {
                 if partner(pi, pj, kk) < a1 {
                     continue;
                 }
-                let q = kk - k0;
-                let rh = if R::HISTORY {
-                    &mut pm.rhist[q]
-                } else {
-                    &mut no_rh
-                };
-                let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                if let Some(res) = pair_kernel(&mut pm.hist[q], rh, i, j) {
+                if let Some(res) = law_at(&mut pm, kk - k0, kk) {
                     out.push(Spill { k: kk as u32, res });
                 }
             }
@@ -820,53 +822,38 @@ impl<const D: usize> Simulation<D> {
         // Phase 2, the sparse form: each range walks its particles block by block: the pairs
         // the block owns (the scalar kernel), then the block's particles, whose contacts are
         // then all added.
-        let walk_sparse =
-            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, touching: &mut usize| {
-                let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
-                let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-                let kc = plan.cross[task];
-                let mine = &spills[task][..];
-                start(task, &mut po);
-                let (mut e, mut k, mut c) = (a0, k0, 0);
-                let mut count = mine.len();
-                let mut no_rh = Vector3::zeros();
-                let mut one = |kk: usize, po: &mut PartsMut<'_, D>, count: &mut usize| {
-                    let q = kk - k0;
-                    let rh = if R::HISTORY {
-                        &mut pm.rhist[q]
-                    } else {
-                        &mut no_rh
-                    };
-                    let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                    if let Some(r) = pair_kernel(&mut pm.hist[q], rh, i, j) {
-                        *count += 1;
-                        add(po, i - a0, true, &r);
-                        add(po, j - a0, false, &r);
-                    }
-                };
-                while e < a1 {
-                    let e2 = (e + BLOCK).min(a1);
-                    let k2 = Plan::first_owned(owner, k, k1, e2);
+        let walk_sparse = |task: usize,
+                           mut pm: PairsMut<'_, D>,
+                           mut po: PartsMut<'_, D>,
+                           touching: &mut usize| {
+            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+            let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
+            let kc = plan.cross[task];
+            let mine = &spills[task][..];
+            start(task, &mut po);
+            let (mut e, mut k, mut c) = (a0, k0, 0);
+            let mut count = mine.len();
+            while e < a1 {
+                let e2 = (e + BLOCK).min(a1);
+                let k2 = Plan::first_owned(owner, k, k1, e2);
+                for kk in k..k2 {
                     // No cross pair before kc.
-                    let mid = kc.clamp(k, k2);
-                    for kk in k..mid {
-                        one(kk, &mut po, &mut count);
+                    if kk >= kc && partner(pi, pj, kk) >= a1 {
+                        cross_owner(kk, mine, &mut c, &mut po, a0);
+                    } else if let Some(r) = law_at(&mut pm, kk - k0, kk) {
+                        count += 1;
+                        add(&mut po, pi[kk] as usize - a0, true, &r);
+                        add(&mut po, pj[kk] as usize - a0, false, &r);
                     }
-                    for kk in mid..k2 {
-                        if partner(pi, pj, kk) >= a1 {
-                            cross_owner(kk, mine, &mut c, &mut po, a0);
-                        } else {
-                            one(kk, &mut po, &mut count);
-                        }
-                    }
-                    k = k2;
-                    for a in e..e2 {
-                        part_kernel(a, &mut po, a - a0);
-                    }
-                    e = e2;
                 }
-                *touching = count;
-            };
+                k = k2;
+                for a in e..e2 {
+                    part_kernel(a, &mut po, a - a0);
+                }
+                e = e2;
+            }
+            *touching = count;
+        };
         // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
         // first flushes the batch, so that the sums keep the list order.
         let walk_dense =
