@@ -481,20 +481,32 @@ impl<const D: usize> Simulation<D> {
         let p = &mut self.particles;
         let limit = nl.moved_limit(p.len());
         let xb: &[Vect<D>] = if limit.is_some() { &nl.x_build } else { &[] };
+        // Chunks of plain loops over equal-length slices (no per-element iterator adaptors or
+        // bounds checks); each particle's update is its own, so any split gives the same bits.
         let moved =
-            p.x.par_iter_mut()
-                .zip(p.v.par_iter_mut())
-                .zip(p.omega.par_iter_mut())
-                .zip(p.f.par_iter())
-                .zip(p.torque.par_iter())
-                .zip(p.mass.par_iter().zip(p.radius.par_iter()))
+            p.x.par_chunks_mut(MIN_LEN)
+                .zip(p.v.par_chunks_mut(MIN_LEN))
+                .zip(p.omega.par_chunks_mut(MIN_LEN))
+                .zip(p.f.par_chunks(MIN_LEN))
+                .zip(p.torque.par_chunks(MIN_LEN))
+                .zip(p.mass.par_chunks(MIN_LEN).zip(p.radius.par_chunks(MIN_LEN)))
                 .enumerate()
-                .with_min_len(MIN_LEN)
-                .map(|(a, (((((x, v), w), f), t), (&m, &r)))| {
-                    *v += f * (dtf / m);
-                    *x += *v * dt;
-                    *w += t * (dtf / (INERTIA_FACTOR * r * r * m));
-                    limit.is_some_and(|lim| moved_beyond(x, &xb[a], lim))
+                .map(|(c, (((((x, v), w), f), t), (m, r)))| {
+                    let n = x.len();
+                    let (v, w, f, t, m, r) =
+                        (&mut v[..n], &mut w[..n], &f[..n], &t[..n], &m[..n], &r[..n]);
+                    for a in 0..n {
+                        v[a] += f[a] * (dtf / m[a]);
+                        x[a] += v[a] * dt;
+                        w[a] += t[a] * (dtf / (INERTIA_FACTOR * r[a] * r[a] * m[a]));
+                    }
+                    match limit {
+                        Some(lim) => {
+                            let xb = &xb[c * MIN_LEN..c * MIN_LEN + n];
+                            x.iter().zip(xb).any(|(x, xb)| moved_beyond(x, xb, lim))
+                        }
+                        None => false,
+                    }
                 })
                 .reduce(|| false, |a, b| a || b);
         moved || limit.is_none()
@@ -504,15 +516,18 @@ impl<const D: usize> Simulation<D> {
     fn final_integrate(&mut self) {
         let dtf = 0.5 * self.config.dt;
         let p = &mut self.particles;
-        p.v.par_iter_mut()
-            .zip(p.omega.par_iter_mut())
-            .zip(p.f.par_iter())
-            .zip(p.torque.par_iter())
-            .zip(p.mass.par_iter().zip(p.radius.par_iter()))
-            .with_min_len(MIN_LEN)
-            .for_each(|((((v, w), f), t), (&m, &r))| {
-                *v += f * (dtf / m);
-                *w += t * (dtf / (INERTIA_FACTOR * r * r * m));
+        p.v.par_chunks_mut(MIN_LEN)
+            .zip(p.omega.par_chunks_mut(MIN_LEN))
+            .zip(p.f.par_chunks(MIN_LEN))
+            .zip(p.torque.par_chunks(MIN_LEN))
+            .zip(p.mass.par_chunks(MIN_LEN).zip(p.radius.par_chunks(MIN_LEN)))
+            .for_each(|((((v, w), f), t), (m, r))| {
+                let n = v.len();
+                let (w, f, t, m, r) = (&mut w[..n], &f[..n], &t[..n], &m[..n], &r[..n]);
+                for a in 0..n {
+                    v[a] += f[a] * (dtf / m[a]);
+                    w[a] += t[a] * (dtf / (INERTIA_FACTOR * r[a] * r[a] * m[a]));
+                }
             });
     }
 
@@ -661,34 +676,6 @@ impl<const D: usize> Simulation<D> {
             };
             pair_kernel(&mut pm.hist[q], rh, pi[kk] as usize, pj[kk] as usize)
         };
-        // Adds a pair's result to one of its particles (q within the range of `po`): the
-        // pair's i receives +F and −M, its j −F and +M; both n × F_t.
-        let add = |po: &mut PartsMut<'_, D>, q: usize, i_side: bool, r: &PairRes<D>| {
-            if i_side {
-                po.f[q] += r.force;
-                if R::ACTIVE {
-                    po.troll[q] -= r.roll;
-                }
-                if budget {
-                    let b = &mut po.parts[q];
-                    b.damping += r.parts.damping;
-                    b.tangential += r.parts.tangential;
-                    b.cohesion += r.parts.cohesion;
-                }
-            } else {
-                po.f[q] -= r.force;
-                if R::ACTIVE {
-                    po.troll[q] += r.roll;
-                }
-                if budget {
-                    let b = &mut po.parts[q];
-                    b.damping -= r.parts.damping;
-                    b.tangential -= r.parts.tangential;
-                    b.cohesion -= r.parts.cohesion;
-                }
-            }
-            po.torque[q] += r.cross;
-        };
         // Phase 1: the cross pairs of each range (partner beyond the range), in list order.
         let cross_phase = |task: usize, mut pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
             out.clear();
@@ -721,7 +708,7 @@ impl<const D: usize> Simulation<D> {
                     let kk = sp.k as usize;
                     let b = partner(pi, pj, kk);
                     if (a0..a1).contains(&b) {
-                        add(po, b - a0, b == pi[kk] as usize, &sp.res);
+                        add_res::<D, R>(po, b - a0, b == pi[kk] as usize, &sp.res, budget);
                     }
                 }
             }
@@ -747,20 +734,28 @@ impl<const D: usize> Simulation<D> {
             } else {
                 &mut []
             };
-            let pairs = PairSums {
+            let r = radius[a];
+            let parts = if budget {
+                out.parts[q]
+            } else {
+                PairParts::ZERO
+            };
+            // The pair sums, to which wall_sum adds the walls (in place: most particles touch
+            // none, and then nothing is copied in or out).
+            let mut cs = ContactSum {
                 f: out.f[q],
-                cross: out.torque[q],
+                torque: out.torque[q] * -r,
                 troll: if R::ACTIVE {
                     out.troll[q]
                 } else {
                     Vector3::zeros()
                 },
-                parts: if budget {
-                    out.parts[q]
-                } else {
-                    PairParts::ZERO
-                },
+                fd: parts.damping,
+                ft: parts.tangential,
+                fc: parts.cohesion,
+                wall_in: 0.0,
             };
+            wall_sum(&walls_in, &slots, a, &mut cs, wh, whr);
             let ContactSum {
                 mut f,
                 mut torque,
@@ -769,7 +764,7 @@ impl<const D: usize> Simulation<D> {
                 ft,
                 fc,
                 wall_in,
-            } = wall_sum(&walls_in, &slots, a, pairs, wh, whr);
+            } = cs;
             let r = radius[a];
             let mut f_drag = Vect::<D>::zeros();
             if G {
@@ -815,7 +810,7 @@ impl<const D: usize> Simulation<D> {
             |kk: usize, mine: &[Spill<D>], c: &mut usize, po: &mut PartsMut<'_, D>, a0: usize| {
                 if let Some(sp) = mine.get(*c).filter(|sp| sp.k as usize == kk) {
                     let o = owner(kk);
-                    add(po, o - a0, o == pi[kk] as usize, &sp.res);
+                    add_res::<D, R>(po, o - a0, o == pi[kk] as usize, &sp.res, budget);
                     *c += 1;
                 }
             };
@@ -842,8 +837,8 @@ impl<const D: usize> Simulation<D> {
                         cross_owner(kk, mine, &mut c, &mut po, a0);
                     } else if let Some(r) = law_at(&mut pm, kk - k0, kk) {
                         count += 1;
-                        add(&mut po, pi[kk] as usize - a0, true, &r);
-                        add(&mut po, pj[kk] as usize - a0, false, &r);
+                        add_res::<D, R>(&mut po, pi[kk] as usize - a0, true, &r, budget);
+                        add_res::<D, R>(&mut po, pj[kk] as usize - a0, false, &r, budget);
                     }
                 }
                 k = k2;
@@ -900,8 +895,8 @@ impl<const D: usize> Simulation<D> {
                             },
                             roll: Vector3::zeros(),
                         };
-                        add(po, pi[kk] as usize - a0, true, &r);
-                        add(po, pj[kk] as usize - a0, false, &r);
+                        add_res::<D, R>(po, pi[kk] as usize - a0, true, &r, budget);
+                        add_res::<D, R>(po, pj[kk] as usize - a0, false, &r, budget);
                         hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
                     }
                     bt.len = 0;
@@ -1243,6 +1238,43 @@ struct WallsIn<'a, const D: usize> {
     budget: bool,
 }
 
+/// Adds a pair's result to one of its particles (`q` within the range of `po`): the pair's i
+/// receives +F and −M, its j −F and +M; both n × F_t. Always inlined: it runs twice per
+/// touching pair, and a call costs about as much as the additions.
+#[inline(always)]
+fn add_res<const D: usize, R: Rolling>(
+    po: &mut PartsMut<'_, D>,
+    q: usize,
+    i_side: bool,
+    r: &PairRes<D>,
+    budget: bool,
+) {
+    if i_side {
+        po.f[q] += r.force;
+        if R::ACTIVE {
+            po.troll[q] -= r.roll;
+        }
+        if budget {
+            let b = &mut po.parts[q];
+            b.damping += r.parts.damping;
+            b.tangential += r.parts.tangential;
+            b.cohesion += r.parts.cohesion;
+        }
+    } else {
+        po.f[q] -= r.force;
+        if R::ACTIVE {
+            po.troll[q] += r.roll;
+        }
+        if budget {
+            let b = &mut po.parts[q];
+            b.damping -= r.parts.damping;
+            b.tangential -= r.parts.tangential;
+            b.cohesion -= r.parts.cohesion;
+        }
+    }
+    po.torque[q] += r.cross;
+}
+
 /// Per-pair storage of a contiguous run of pairs (the rolling histories empty unless kept).
 struct PairsMut<'a, const D: usize> {
     hist: &'a mut [Vect<D>],
@@ -1327,17 +1359,6 @@ fn split_used<T>(v: &mut [T], at: usize) -> (&mut [T], &mut [T]) {
     v.split_at_mut(if v.is_empty() { 0 } else { at })
 }
 
-/// A particle's pair contacts, summed in partner-index order.
-struct PairSums<const D: usize> {
-    f: Vect<D>,
-    /// Σ n × F_t.
-    cross: Vector3<f64>,
-    /// The rolling torques (zero without a rolling model).
-    troll: Vector3<f64>,
-    /// The budget's parts (zero when it is not tracked).
-    parts: PairParts<D>,
-}
-
 /// The contacts of one particle, summed: pairs in partner-index order, then the walls in order.
 struct ContactSum<const D: usize> {
     /// Total contact force.
@@ -1354,31 +1375,22 @@ struct ContactSum<const D: usize> {
     wall_in: f64,
 }
 
-/// Adds the wall contacts of particle `a` to its pair sums, updating its wall histories `wh`
-/// and wall rolling histories `whr`. Generic over the contact slots only and kept out of line,
-/// so that the particle pass's gravity/drag instances share it: it is compiled once per
-/// contact law.
+/// Adds the wall contacts of particle `a` to its contact sums `cs` (its pair sums, the torque
+/// already −R (Σ n × F_t)), updating its wall histories `wh` and wall rolling histories `whr`.
+/// Generic over the contact slots only and kept out of line, so that the particle pass's
+/// gravity/drag instances share it: it is compiled once per contact law.
 #[inline(never)]
 fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     gi: &WallsIn<'_, D>,
     slots: &Slots<C, R, Dm, N>,
     a: usize,
-    pairs: PairSums<D>,
+    cs: &mut ContactSum<D>,
     wh: &mut [Vect<D>],
     whr: &mut [Vector3<f64>],
-) -> ContactSum<D> {
+) {
     let (x, v, omega, mass) = (gi.x, gi.v, gi.omega, gi.mass);
     let (t, dt, cp) = (gi.t, gi.dt, gi.cp);
-    let PairSums {
-        mut f,
-        cross,
-        mut troll,
-        parts,
-    } = pairs;
-    let (mut fd, mut ft, mut fc) = (parts.damping, parts.tangential, parts.cohesion);
     let r = gi.radius[a];
-    let mut torque = cross * -r;
-    let mut wall_in = 0.0;
     for (w, wall) in gi.walls.iter().enumerate() {
         let h = &mut wh[w];
         let mut no_rh = Vector3::zeros();
@@ -1416,28 +1428,19 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
             dt,
             gi.update,
         );
-        f += it.force;
-        torque -= it.n_cross_ft * r;
+        cs.f += it.force;
+        cs.torque -= it.n_cross_ft * r;
         if R::ACTIVE {
-            troll -= it.rolling;
+            cs.troll -= it.rolling;
         }
         if gi.budget {
-            fd += it.damping;
-            ft += it.tangential;
-            fc += it.cohesion;
+            cs.fd += it.damping;
+            cs.ft += it.tangential;
+            cs.fc += it.cohesion;
             // A moving wall's elastic push does work F_el · v_wall (energy module doc).
             let f_el = it.force - it.damping - it.tangential - it.cohesion;
-            wall_in += f_el.dot(&wc.v_wall);
+            cs.wall_in += f_el.dot(&wc.v_wall);
         }
-    }
-    ContactSum {
-        f,
-        torque,
-        troll,
-        fd,
-        ft,
-        fc,
-        wall_in,
     }
 }
 
