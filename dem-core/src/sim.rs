@@ -850,7 +850,9 @@ impl<const D: usize> Simulation<D> {
             *touching = count;
         };
         // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
-        // first flushes the batch, so that the sums keep the list order.
+        // first flushes the batch, so that the sums keep the list order. The block loop is
+        // written out in both walks: a shared helper taking the block's body as a closure gave
+        // the same bits but 8 % more instructions per particle-step (callgrind, 15k packing).
         let walk_dense =
             |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, touching: &mut usize| {
                 let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
