@@ -9,8 +9,9 @@
 //! 4. pair kernel (each pair once): geometry → normal law (+ damping slot) → history → Coulomb →
 //!    cohesion → rolling; the force (+ on i, − on j), n × F_t and the rolling torque added to
 //!    both particles' sums, in list order (so in partner-index order for each particle)
-//! 5. particle kernel: the pair sums, walls (in wall order), then gravity, then drag — only the
-//!    effects the scene selected are compiled in. Steps 4 and 5 run interleaved in cache-sized
+//! 5. particle kernel: the pair sums, walls (in wall order; in the dense form batched wall by
+//!    wall over a block), then gravity, then drag — only the effects the scene selected are
+//!    compiled in. Steps 4 and 5 run interleaved in cache-sized
 //!    blocks over one particle range per task, the cross-range pairs first
 //!    ([`crate::schedule`])
 //! 6. final integrate: v += ½Δt F/m, ω += ½Δt T/I
@@ -23,7 +24,7 @@
 //! type (`dispatch` → `with_rolling` → `with_normal` → `with_damping` → `with_effects`), so a
 //! model the scene did not select is not in the loop and no function lists the combinations.
 
-use crate::contact::batch::{self, Batch, LANES};
+use crate::contact::batch::{self, Batch, WallBatch, LANES};
 use crate::contact::hertz::Hertz;
 use crate::contact::hooke::Hooke;
 use crate::contact::normal::{NormalLaw, NormalModel};
@@ -40,7 +41,7 @@ use crate::neighbor::{moved_beyond, owner, partner, NeighborList, SORT_CHECK_EVE
 use crate::particles::{Particles, INERTIA_FACTOR};
 use crate::schedule::{self, Plan, Split, BLOCK};
 use crate::vector::{assert_dim, Vect};
-use crate::walls::{Wall, WallShape};
+use crate::walls::{Wall, WallAt, WallShape};
 use crate::{contact, DemError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -177,6 +178,8 @@ struct Scratch<const D: usize> {
     touching: f64,
     /// Which form the force pass takes.
     form: ForceForm,
+    /// The walls at this evaluation's time (reused storage).
+    walls_at: Vec<WallAt<D>>,
 }
 
 /// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
@@ -623,8 +626,11 @@ impl<const D: usize> Simulation<D> {
             ..
         } = &mut self.particles;
         let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
-        let walls = &self.walls;
         let t = self.time;
+        // Each wall's position and settings at t, once for all particles.
+        s.walls_at.clear();
+        s.walls_at.extend(self.walls.iter().map(|w| w.at(t)));
+        let walls = &s.walls_at[..];
         let gravity = self.config.gravity;
         let drag = self.config.drag;
         // The law of one pair (i, j); None when out of contact (its histories reset).
@@ -715,7 +721,6 @@ impl<const D: usize> Simulation<D> {
         };
         let walls_in = WallsIn {
             walls,
-            t,
             dt,
             cp,
             x,
@@ -726,14 +731,93 @@ impl<const D: usize> Simulation<D> {
             update,
             budget,
         };
-        // A particle whose contacts are all added: its walls, gravity, drag, and its powers.
-        let part_kernel = |a: usize, out: &mut PartsMut<'_, D>, q: usize| {
-            let wh = &mut out.wh[q * stride..(q + 1) * stride];
-            let whr: &mut [Vector3<f64>] = if R::HISTORY {
-                &mut out.whr[q * stride..(q + 1) * stride]
-            } else {
-                &mut []
+        // The walls of the particles a0 + [q0, q1) of `po`, whose pair contacts are all added,
+        // wall by wall with the batched law ([`batch::eval_walls`]): each particle adds its
+        // walls in wall order after its pairs, as `wall_sum` adds them. The torque sums become
+        // −R (Σ n × F_t) first, and with the budget the wall power is summed in `pp[·][4]`.
+        // The dense form only (no rolling model).
+        let walls_block =
+            |po: &mut PartsMut<'_, D>, wb: &mut WallBatch<D>, a0: usize, q0: usize, q1: usize| {
+                for q in q0..q1 {
+                    po.torque[q] *= -radius[a0 + q];
+                    if budget {
+                        po.pp[q][4] = 0.0;
+                    }
+                }
+                let flush = |wb: &mut WallBatch<D>,
+                             w: usize,
+                             cpw: &ContactParams,
+                             po: &mut PartsMut<'_, D>| {
+                    batch::eval_walls(wb, cpw, &slots, dt, update, budget);
+                    let v_wall = walls[w].v_wall;
+                    for l in 0..wb.len.min(LANES) {
+                        let q = wb.slot[l] as usize;
+                        let force = Vect::<D>::from_fn(|c, _| wb.force[c][l]);
+                        po.f[q] += force;
+                        po.torque[q] -= Vector3::from_fn(|c, _| wb.cross[c][l]) * wb.radius[l];
+                        if budget {
+                            let damping = Vect::<D>::from_fn(|c, _| wb.parts.damping[c][l]);
+                            let tangential = Vect::<D>::from_fn(|c, _| wb.parts.tangential[c][l]);
+                            let cohesion = Vect::<D>::from_fn(|c, _| wb.parts.cohesion[c][l]);
+                            let b = &mut po.parts[q];
+                            b.damping += damping;
+                            b.tangential += tangential;
+                            b.cohesion += cohesion;
+                            let f_el = force - damping - tangential - cohesion;
+                            po.pp[q][4] += f_el.dot(&v_wall);
+                        }
+                        po.wh[q * stride + w] = Vect::<D>::from_fn(|c, _| wb.s[c][l]);
+                    }
+                    wb.len = 0;
+                };
+                for (w, wall) in walls.iter().enumerate() {
+                    let cpw = ContactParams {
+                        mu: wall.friction.unwrap_or(cp.mu),
+                        limit_damping: wall.limit_damping.unwrap_or(cp.limit_damping),
+                        ..cp
+                    };
+                    for q in q0..q1 {
+                        let a = a0 + q;
+                        let r = radius[a];
+                        // The tests of wall.contact and Geometry::wall (not `wc.r < r`: a NaN goes
+                        // on to the law, as there).
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                        let wc = if wall.active {
+                            wall.contact(&x[a], r).filter(|wc| !(wc.r >= r))
+                        } else {
+                            None
+                        };
+                        let h = &mut po.wh[q * stride + w];
+                        let Some(wc) = wc else {
+                            reset_history(h);
+                            continue;
+                        };
+                        let l = wb.len % LANES;
+                        wb.slot[l] = q as u32;
+                        let vr = v[a] - wc.v_wall;
+                        for c in 0..D {
+                            wb.n[c][l] = wc.n[c];
+                            wb.vr[c][l] = vr[c];
+                            wb.s[c][l] = h[c];
+                        }
+                        for c in 0..3 {
+                            wb.w[c][l] = omega[a][c];
+                        }
+                        (wb.r[l], wb.r_eff[l]) = (wc.r, wc.r_eff);
+                        (wb.radius[l], wb.mass[l]) = (r, mass[a]);
+                        wb.len += 1;
+                        if wb.len == LANES {
+                            flush(wb, w, &cpw, po);
+                        }
+                    }
+                    if wb.len > 0 {
+                        flush(wb, w, &cpw, po);
+                    }
+                }
             };
+        // A particle whose contacts are all added: its walls (unless `walls_done`: added by
+        // `walls_block`), gravity, drag, and its powers.
+        let part_kernel = |a: usize, out: &mut PartsMut<'_, D>, q: usize, walls_done: bool| {
             let r = radius[a];
             let parts = if budget {
                 out.parts[q]
@@ -744,7 +828,11 @@ impl<const D: usize> Simulation<D> {
             // none, and then nothing is copied in or out).
             let mut cs = ContactSum {
                 f: out.f[q],
-                torque: out.torque[q] * -r,
+                torque: if walls_done {
+                    out.torque[q]
+                } else {
+                    out.torque[q] * -r
+                },
                 troll: if R::ACTIVE {
                     out.troll[q]
                 } else {
@@ -753,9 +841,21 @@ impl<const D: usize> Simulation<D> {
                 fd: parts.damping,
                 ft: parts.tangential,
                 fc: parts.cohesion,
-                wall_in: 0.0,
+                wall_in: if walls_done && budget {
+                    out.pp[q][4]
+                } else {
+                    0.0
+                },
             };
-            wall_sum(&walls_in, &slots, a, &mut cs, wh, whr);
+            if !walls_done {
+                let wh = &mut out.wh[q * stride..(q + 1) * stride];
+                let whr: &mut [Vector3<f64>] = if R::HISTORY {
+                    &mut out.whr[q * stride..(q + 1) * stride]
+                } else {
+                    &mut []
+                };
+                wall_sum(&walls_in, &slots, a, &mut cs, wh, whr);
+            }
             let ContactSum {
                 mut f,
                 mut torque,
@@ -843,123 +943,129 @@ impl<const D: usize> Simulation<D> {
                 }
                 k = k2;
                 for a in e..e2 {
-                    part_kernel(a, &mut po, a - a0);
+                    part_kernel(a, &mut po, a - a0, false);
                 }
                 e = e2;
             }
             *touching = count;
         };
         // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
-        // first flushes the batch, so that the sums keep the list order. The block loop is
+        // first flushes the batch, so that the sums keep the list order; the block's walls go
+        // through `walls_block` (batched) instead of `wall_sum` (scalar). The block loop is
         // written out in both walks: a shared helper taking the block's body as a closure gave
         // the same bits but 8 % more instructions per particle-step (callgrind, 15k packing).
-        let walk_dense =
-            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, touching: &mut usize| {
-                let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
-                let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-                let kc = plan.cross[task];
-                let mine = &spills[task][..];
-                start(task, &mut po);
-                let hist = pm.hist;
-                let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
-                    if bt.len == 0 {
-                        return;
-                    }
-                    // The rest of the inputs, for the lanes kept.
-                    for l in 0..bt.len {
-                        let kk = k0 + bt.slot[l] as usize;
-                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        let vr = v[i] - v[j];
-                        for c in 0..D {
-                            bt.vr[c][l] = vr[c];
-                        }
-                        for c in 0..3 {
-                            bt.wi[c][l] = omega[i][c];
-                            bt.wj[c][l] = omega[j][c];
-                        }
-                        (bt.mi[l], bt.mj[l]) = (mass[i], mass[j]);
-                    }
-                    batch::eval(bt, &cp, &slots, dt, update);
-                    for l in 0..bt.len {
-                        let q = bt.slot[l] as usize;
-                        let kk = k0 + q;
-                        let r = PairRes {
-                            force: Vect::<D>::from_fn(|c, _| bt.force[c][l]),
-                            cross: Vector3::from_fn(|c, _| bt.cross[c][l]),
-                            parts: if budget {
-                                PairParts {
-                                    damping: Vect::<D>::from_fn(|c, _| bt.damping[c][l]),
-                                    tangential: Vect::<D>::from_fn(|c, _| bt.tangential[c][l]),
-                                    cohesion: Vect::<D>::from_fn(|c, _| bt.cohesion[c][l]),
-                                }
-                            } else {
-                                PairParts::ZERO
-                            },
-                            roll: Vector3::zeros(),
-                        };
-                        add_res::<D, R>(po, pi[kk] as usize - a0, true, &r, budget);
-                        add_res::<D, R>(po, pj[kk] as usize - a0, false, &r, budget);
-                        hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
-                    }
-                    bt.len = 0;
-                };
-                let mut bt = Batch::<D>::default();
-                let (mut e, mut k, mut c) = (a0, k0, 0);
-                let mut count = mine.len();
-                while e < a1 {
-                    let e2 = (e + BLOCK).min(a1);
-                    let k2 = Plan::first_owned(owner, k, k1, e2);
-                    for kk in k..k2 {
-                        let q = kk - k0;
-                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        if kk >= kc && i.max(j) >= a1 {
-                            flush(&mut bt, hist, &mut po);
-                            cross_owner(kk, mine, &mut c, &mut po, a0);
-                            continue;
-                        }
-                        // Geometry::pair's test, on the same values. Branch-free: the pair's
-                        // inputs are written to the next free lane whether it touches or not,
-                        // and the lane is kept (len advanced) only if it does; in a dense
-                        // packing a branch on the test would be mispredicted about half the
-                        // time.
-                        let del = x[i] - x[j];
-                        let rsq = del.norm_squared();
-                        let radsum = radius[i] + radius[j];
-                        // Not `rsq < radsum²`: a NaN goes on to the law, as in Geometry::pair.
-                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                        let hit = !(rsq >= radsum * radsum);
-                        let h = hist[q];
-                        // bt.len < LANES here (a full batch is flushed at once); the mask only
-                        // tells the compiler so, sparing the bounds checks.
-                        let l = bt.len % LANES;
-                        bt.slot[l] = q as u32;
-                        bt.rsq[l] = rsq;
-                        for c in 0..D {
-                            bt.del[c][l] = del[c];
-                            bt.s[c][l] = h[c];
-                        }
-                        (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
-                        bt.len += usize::from(hit);
-                        count += usize::from(hit);
-                        // A pair that left contact resets its history to +0 (rare: only when
-                        // it is not +0 already, as `reset_history`).
-                        let set = h.iter().fold(0u64, |acc, c| acc | c.to_bits());
-                        if !hit & (set != 0) {
-                            hist[q] = Vect::<D>::zeros();
-                        }
-                        if bt.len == LANES {
-                            flush(&mut bt, hist, &mut po);
-                        }
-                    }
-                    flush(&mut bt, hist, &mut po);
-                    k = k2;
-                    for a in e..e2 {
-                        part_kernel(a, &mut po, a - a0);
-                    }
-                    e = e2;
+        let walk_dense = |task: usize,
+                          pm: PairsMut<'_, D>,
+                          mut po: PartsMut<'_, D>,
+                          touching: &mut usize| {
+            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+            let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
+            let kc = plan.cross[task];
+            let mine = &spills[task][..];
+            start(task, &mut po);
+            let hist = pm.hist;
+            let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
+                if bt.len == 0 {
+                    return;
                 }
-                *touching = count;
+                let m = bt.len.min(LANES);
+                // The rest of the inputs, for the lanes kept.
+                for l in 0..m {
+                    let (i, j) = (bt.i[l] as usize, bt.j[l] as usize);
+                    let vr = v[i] - v[j];
+                    for c in 0..D {
+                        bt.vr[c][l] = vr[c];
+                    }
+                    for c in 0..3 {
+                        bt.wi[c][l] = omega[i][c];
+                        bt.wj[c][l] = omega[j][c];
+                    }
+                    (bt.mi[l], bt.mj[l]) = (mass[i], mass[j]);
+                }
+                batch::eval(bt, &cp, &slots, dt, update, budget);
+                for l in 0..m {
+                    let q = bt.slot[l] as usize;
+                    let (i, j) = (bt.i[l] as usize, bt.j[l] as usize);
+                    let r = PairRes {
+                        force: Vect::<D>::from_fn(|c, _| bt.force[c][l]),
+                        cross: Vector3::from_fn(|c, _| bt.cross[c][l]),
+                        parts: if budget {
+                            PairParts {
+                                damping: Vect::<D>::from_fn(|c, _| bt.parts.damping[c][l]),
+                                tangential: Vect::<D>::from_fn(|c, _| bt.parts.tangential[c][l]),
+                                cohesion: Vect::<D>::from_fn(|c, _| bt.parts.cohesion[c][l]),
+                            }
+                        } else {
+                            PairParts::ZERO
+                        },
+                        roll: Vector3::zeros(),
+                    };
+                    add_res::<D, R>(po, i - a0, true, &r, budget);
+                    add_res::<D, R>(po, j - a0, false, &r, budget);
+                    hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
+                }
+                bt.len = 0;
             };
+            let mut bt = Batch::<D>::default();
+            let mut wb = WallBatch::<D>::default();
+            let (mut e, mut k, mut c) = (a0, k0, 0);
+            let mut count = mine.len();
+            while e < a1 {
+                let e2 = (e + BLOCK).min(a1);
+                let k2 = Plan::first_owned(owner, k, k1, e2);
+                for kk in k..k2 {
+                    let q = kk - k0;
+                    let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                    if kk >= kc && i.max(j) >= a1 {
+                        flush(&mut bt, hist, &mut po);
+                        cross_owner(kk, mine, &mut c, &mut po, a0);
+                        continue;
+                    }
+                    // Geometry::pair's test, on the same values. Branch-free: the pair's
+                    // inputs are written to the next free lane whether it touches or not,
+                    // and the lane is kept (len advanced) only if it does; in a dense
+                    // packing a branch on the test would be mispredicted about half the
+                    // time.
+                    let del = x[i] - x[j];
+                    let rsq = del.norm_squared();
+                    let radsum = radius[i] + radius[j];
+                    // Not `rsq < radsum²`: a NaN goes on to the law, as in Geometry::pair.
+                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                    let hit = !(rsq >= radsum * radsum);
+                    let h = hist[q];
+                    // bt.len < LANES here (a full batch is flushed at once); the mask only
+                    // tells the compiler so, sparing the bounds checks.
+                    let l = bt.len % LANES;
+                    bt.slot[l] = q as u32;
+                    (bt.i[l], bt.j[l]) = (i as u32, j as u32);
+                    bt.rsq[l] = rsq;
+                    for c in 0..D {
+                        bt.del[c][l] = del[c];
+                        bt.s[c][l] = h[c];
+                    }
+                    (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
+                    bt.len += usize::from(hit);
+                    count += usize::from(hit);
+                    // A pair that left contact resets its history to +0 (rare: only when
+                    // it is not +0 already, as `reset_history`).
+                    let set = h.iter().fold(0u64, |acc, c| acc | c.to_bits());
+                    if !hit & (set != 0) {
+                        hist[q] = Vect::<D>::zeros();
+                    }
+                    if bt.len == LANES {
+                        flush(&mut bt, hist, &mut po);
+                    }
+                }
+                flush(&mut bt, hist, &mut po);
+                k = k2;
+                walls_block(&mut po, &mut wb, a0, e - a0, e2 - a0);
+                for a in e..e2 {
+                    part_kernel(a, &mut po, a - a0, true);
+                }
+                e = e2;
+            }
+            *touching = count;
+        };
         let pairs = PairsMut {
             hist: &mut nl.hist,
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
@@ -1226,8 +1332,7 @@ impl<const D: usize> Simulation<D> {
 
 /// Read-only inputs of [`wall_sum`].
 struct WallsIn<'a, const D: usize> {
-    walls: &'a [Wall<D>],
-    t: f64,
+    walls: &'a [WallAt<D>],
     dt: f64,
     cp: ContactParams,
     x: &'a [Vect<D>],
@@ -1378,7 +1483,8 @@ struct ContactSum<const D: usize> {
 }
 
 /// Adds the wall contacts of particle `a` to its contact sums `cs` (its pair sums, the torque
-/// already −R (Σ n × F_t)), updating its wall histories `wh` and wall rolling histories `whr`.
+/// already −R (Σ n × F_t)), updating its wall histories `wh` and wall rolling histories `whr`:
+/// the sparse form's walls (the dense form's are batched, `walls_block`, with the same bits).
 /// Generic over the contact slots only and kept out of line, so that the particle pass's
 /// gravity/drag instances share it: it is compiled once per contact law.
 #[inline(never)]
@@ -1391,14 +1497,14 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     whr: &mut [Vector3<f64>],
 ) {
     let (x, v, omega, mass) = (gi.x, gi.v, gi.omega, gi.mass);
-    let (t, dt, cp) = (gi.t, gi.dt, gi.cp);
+    let (dt, cp) = (gi.dt, gi.cp);
     let r = gi.radius[a];
     for (w, wall) in gi.walls.iter().enumerate() {
         let h = &mut wh[w];
         let mut no_rh = Vector3::zeros();
         let rh = if R::HISTORY { &mut whr[w] } else { &mut no_rh };
-        let contact = if wall.active(t) {
-            wall.contact(&x[a], r, t).and_then(|wc| {
+        let contact = if wall.active {
+            wall.contact(&x[a], r).and_then(|wc| {
                 Geometry::wall(
                     wc.n, wc.r, &v[a], &wc.v_wall, &omega[a], r, wc.r_eff, mass[a],
                 )

@@ -134,16 +134,100 @@ impl<const D: usize> Wall<D> {
 
     /// The contact of a sphere (centre `x`, radius `radius`) with this wall at time `t`, if the
     /// sphere reaches the wall. The caller has checked [`Wall::active`].
-    #[inline(always)]
+    #[inline]
     pub fn contact(&self, x: &Vect<D>, radius: f64, t: f64) -> Option<WallContact<D>> {
+        self.at(t).contact(x, radius)
+    }
+
+    /// The wall as it stands at time `t`: its lift applied, its settings resolved against the
+    /// material's `mu` and `limit_damping`. The force pass takes it once per step, not once
+    /// per particle.
+    pub fn at(&self, t: f64) -> WallAt<D> {
         let (dz, vz) = self.lift_state(t);
         let mut v_wall = Vect::<D>::zeros();
         v_wall[D - 1] = vz;
-        match &self.shape {
+        let shape = match &self.shape {
             WallShape::Plane { point, normal } => {
                 let mut p = *point;
                 p[D - 1] += dz;
-                let d = (x - p).dot(normal);
+                ShapeAt::Plane {
+                    point: p,
+                    normal: *normal,
+                }
+            }
+            WallShape::Cylinder {
+                center,
+                radius,
+                z_lo,
+                z_hi,
+                curvature,
+            } => ShapeAt::Cylinder {
+                center: *center,
+                radius: *radius,
+                z_lo: z_lo + dz,
+                z_hi: z_hi + dz,
+                curvature: *curvature,
+            },
+        };
+        WallAt {
+            active: self.active(t),
+            shape,
+            v_wall,
+            friction: self.friction,
+            limit_damping: self.limit_damping,
+        }
+    }
+}
+
+/// A wall at one time (from [`Wall::at`]): where it is and how fast it moves.
+#[derive(Clone, Copy, Debug)]
+pub struct WallAt<const D: usize> {
+    /// Whether the wall exists at that time.
+    pub active: bool,
+    /// Its geometry at that time.
+    pub shape: ShapeAt<D>,
+    /// Velocity of its surface (m/s).
+    pub v_wall: Vect<D>,
+    /// As [`Wall::friction`].
+    pub friction: Option<f64>,
+    /// As [`Wall::limit_damping`].
+    pub limit_damping: Option<bool>,
+}
+
+/// [`WallShape`] at one time: a lifted wall's offset added.
+#[derive(Clone, Copy, Debug)]
+pub enum ShapeAt<const D: usize> {
+    /// A plane through `point` with unit inward `normal`.
+    Plane {
+        /// A point on the plane (m).
+        point: Vect<D>,
+        /// Unit inward normal.
+        normal: Vect<D>,
+    },
+    /// A vertical cylinder spanning [`z_lo`, `z_hi`] at that time.
+    Cylinder {
+        /// Axis position (x, y) (m).
+        center: [f64; 2],
+        /// Inner radius R_c (m).
+        radius: f64,
+        /// Lower end (m).
+        z_lo: f64,
+        /// Upper end (m).
+        z_hi: f64,
+        /// Curved-wall radius convention.
+        curvature: Curvature,
+    },
+}
+
+impl<const D: usize> WallAt<D> {
+    /// The contact of a sphere (centre `x`, radius `radius`) with this wall, if the sphere
+    /// reaches it. The caller has checked [`WallAt::active`].
+    #[inline(always)]
+    pub fn contact(&self, x: &Vect<D>, radius: f64) -> Option<WallContact<D>> {
+        let v_wall = self.v_wall;
+        match &self.shape {
+            ShapeAt::Plane { point, normal } => {
+                let d = (x - point).dot(normal);
                 (d < radius).then_some(WallContact {
                     n: *normal,
                     r: d,
@@ -151,15 +235,16 @@ impl<const D: usize> Wall<D> {
                     v_wall,
                 })
             }
-            WallShape::Cylinder {
+            ShapeAt::Cylinder {
                 center,
                 radius: rc,
                 z_lo,
                 z_hi,
                 curvature,
             } => {
+                let (rc, z_lo, z_hi) = (*rc, *z_lo, *z_hi);
                 let z = x[D - 1];
-                if z < z_lo + dz || z > z_hi + dz {
+                if z < z_lo || z > z_hi {
                     return None;
                 }
                 let ex = x[0] - center[0];

@@ -9,7 +9,7 @@
 use dem_core::effects::gravity::Gravity;
 use dem_core::packing::{generate, Arrangement, Fill, Region};
 use dem_core::rng::Rng;
-use dem_core::walls::Wall;
+use dem_core::walls::{Lift, Wall};
 use dem_core::{Particles, SimConfig, Simulation, Vect};
 
 const D_GRAIN: f64 = 4.0e-3;
@@ -151,8 +151,9 @@ fn pair_order_changes_no_bit() {
 /// scalar kernel), on any thread count. The pile's lattice is compressed by inflating every
 /// radius 30 %, so that most listed pairs touch throughout; each run is forced into one form
 /// (`Simulation::set_force_form`), with the energy budget tracked (its force parts are added to
-/// the particles too). Compared: x, v, ω, F, torque and the pair histories of every sphere, and
-/// the booked works.
+/// the particles too) and the floor rising at 1 cm/s (so that the batched wall law of the dense
+/// form sees a moving wall and books its work). Compared: x, v, ω, F, torque and the pair
+/// histories of every sphere, and the booked works.
 /// Cost: 7 runs × 50 steps of 10⁴ spheres, about 3 s.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
@@ -170,7 +171,14 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
             }
             let mut cfg = base.config.clone();
             cfg.energy_budget = true;
-            let mut sim = Simulation::new(cfg, p, base.walls.clone()).unwrap();
+            let mut walls = base.walls.clone();
+            for w in &mut walls {
+                w.lift = Some(Lift {
+                    start: 0.0,
+                    speed: 0.01,
+                });
+            }
+            let mut sim = Simulation::new(cfg, p, walls).unwrap();
             sim.set_force_form(form);
             sim.run(50).unwrap();
             let fraction = sim.pairs_in_contact() as f64 / sim.neighbors.pi.len() as f64;
@@ -219,8 +227,8 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
         "the pile must be dense (in contact: {fraction})"
     );
     assert!(
-        work.normal_damping != 0.0,
-        "the budget must book work: {work:?}"
+        work.normal_damping != 0.0 && work.wall_input != 0.0,
+        "the budget must book work, the rising floor too: {work:?}"
     );
     // 64 threads: ranges shorter than the span, so that cross pairs reach past the next range.
     for t in [1, 2, 3, 7, 64] {

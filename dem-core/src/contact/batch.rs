@@ -20,7 +20,7 @@
 use super::normal::{self, NormalLaw};
 use super::restitution_damping::Damping;
 use super::{ContactParams, Geometry, Slots};
-use crate::effects::sjkr_cohesion::{pair_area, Cohesion};
+use crate::effects::sjkr_cohesion::{pair_area, wall_area, Cohesion};
 use crate::vector::Vect;
 
 /// Pairs per batch: enough to amortise the vector loop's set-up, small enough that the
@@ -34,6 +34,11 @@ pub struct Batch<const D: usize> {
     pub len: usize,
     /// Caller's index of each pair (where its results go back to).
     pub slot: [u32; LANES],
+    /// Caller's indices of each pair's particles i and j (where its inputs come from and its
+    /// forces go), so that they are not looked up again through `slot`.
+    pub i: [u32; LANES],
+    /// Index of j.
+    pub j: [u32; LANES],
     /// x_i − x_j.
     pub del: [[f64; LANES]; D],
     /// |x_i − x_j|², as the touching test computed it.
@@ -59,11 +64,7 @@ pub struct Batch<const D: usize> {
     /// n × F_t.
     pub cross: [[f64; LANES]; 3],
     /// The normal damping, tangential and cohesion parts of the force (for the energy budget).
-    pub damping: [[f64; LANES]; D],
-    /// Tangential part.
-    pub tangential: [[f64; LANES]; D],
-    /// Cohesion part.
-    pub cohesion: [[f64; LANES]; D],
+    pub parts: Parts<D>,
 }
 
 impl<const D: usize> Default for Batch<D> {
@@ -71,6 +72,8 @@ impl<const D: usize> Default for Batch<D> {
         Self {
             len: 0,
             slot: [0; LANES],
+            i: [0; LANES],
+            j: [0; LANES],
             del: [[0.0; LANES]; D],
             rsq: [0.0; LANES],
             vr: [[0.0; LANES]; D],
@@ -83,9 +86,7 @@ impl<const D: usize> Default for Batch<D> {
             s: [[0.0; LANES]; D],
             force: [[0.0; LANES]; D],
             cross: [[0.0; LANES]; 3],
-            damping: [[0.0; LANES]; D],
-            tangential: [[0.0; LANES]; D],
-            cohesion: [[0.0; LANES]; D],
+            parts: Parts::default(),
         }
     }
 }
@@ -118,15 +119,18 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
-/// Evaluates the law on the batch's `len` pairs: fills `force`, `cross`, the parts, and the
-/// updated history `s`. `update` as in [`super::interact`] (the history advances only in a
-/// real step). Picks the widest vector instructions the CPU has at run time.
+/// Evaluates the law on the batch's `len` pairs: fills `force`, `cross`, the updated history
+/// `s`, and with `parts` (the energy budget tracked) the damping, tangential and cohesion
+/// parts (left as they were without it: nothing reads them then). `update` as in
+/// [`super::interact`] (the history advances only in a real step). Picks the widest vector
+/// instructions the CPU has at run time.
 pub fn eval<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
     b: &mut Batch<D>,
     p: &ContactParams,
     slots: &Slots<C, R, Dm, N>,
     dt: f64,
     update: bool,
+    parts: bool,
 ) where
     R: Sync,
 {
@@ -136,6 +140,7 @@ pub fn eval<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
         slots,
         dt,
         update,
+        parts,
     };
     pulp::Arch::new().dispatch(op);
 }
@@ -148,6 +153,7 @@ struct Eval<'a, const D: usize, C, R, Dm, N> {
     slots: &'a Slots<C, R, Dm, N>,
     dt: f64,
     update: bool,
+    parts: bool,
 }
 
 impl<const D: usize, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::WithSimd
@@ -156,17 +162,28 @@ impl<const D: usize, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::With
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) {
-        if self.update {
-            lanes::<D, C, R, Dm, N, true>(self.b, self.p, self.slots, self.dt);
-        } else {
-            lanes::<D, C, R, Dm, N, false>(self.b, self.p, self.slots, self.dt);
+        let (b, p, s, dt) = (self.b, self.p, self.slots, self.dt);
+        match (self.update, self.parts) {
+            (true, true) => lanes::<D, C, R, Dm, N, true, true>(b, p, s, dt),
+            (true, false) => lanes::<D, C, R, Dm, N, true, false>(b, p, s, dt),
+            (false, true) => lanes::<D, C, R, Dm, N, false, true>(b, p, s, dt),
+            (false, false) => lanes::<D, C, R, Dm, N, false, false>(b, p, s, dt),
         }
     }
 }
 
-/// The law, lane by lane: one straight-line loop body with no branch on the data.
+/// The law, lane by lane: one straight-line loop body with no branch on the data. `PARTS`:
+/// whether the budget's parts of the force are stored.
 #[inline(always)]
-fn lanes<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool>(
+fn lanes<
+    const D: usize,
+    C: Cohesion,
+    R,
+    Dm: Damping,
+    N: NormalLaw,
+    const UPDATE: bool,
+    const PARTS: bool,
+>(
     b: &mut Batch<D>,
     p: &ContactParams,
     slots: &Slots<C, R, Dm, N>,
@@ -196,61 +213,297 @@ fn lanes<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE
             vn,
             vtr: Vect::<D>::from(vtr),
         };
-        // Normal force and the tangential damping coefficient.
-        let nf = normal::normal_force::<D, N, Dm>(p, &slots.damping, &g);
-        let damp = slots.damping.tangential(p, &g, nf.polyhertz);
-        // tangential_history::force, its branches as selects.
-        let mut s: [f64; D] = std::array::from_fn(|c| b.s[c][l]);
-        if UPDATE {
-            for c in 0..D {
-                s[c] += vtr[c] * dt;
-            }
+        let o = law::<D, C, R, Dm, N, UPDATE>(
+            p,
+            slots,
+            &g,
+            std::array::from_fn(|c| b.s[c][l]),
+            || pair_area(r, ri, rj),
+            dt,
+            kt_positive,
+        );
+        store::<D, PARTS>(&o, l, &mut b.s, &mut b.force, &mut b.cross, &mut b.parts);
+    }
+}
+
+/// A batch of sphere–wall contacts of one wall, as [`Batch`] for pairs: the inputs of
+/// [`Geometry::wall`] per lane, then the law's results. The wall's μ and `limit_damping` are
+/// the [`ContactParams`] the batch is evaluated with.
+#[derive(Clone, Debug)]
+pub struct WallBatch<const D: usize> {
+    /// Number of contacts in the batch.
+    pub len: usize,
+    /// Caller's index of each contact's particle.
+    pub slot: [u32; LANES],
+    /// Unit normal, wall → particle.
+    pub n: [[f64; LANES]; D],
+    /// Distance from the wall surface to the centre.
+    pub r: [f64; LANES],
+    /// Effective radius in the Hertz factor.
+    pub r_eff: [f64; LANES],
+    /// v − v_wall.
+    pub vr: [[f64; LANES]; D],
+    /// ω of the particle.
+    pub w: [[f64; LANES]; 3],
+    /// Radius and mass of the particle.
+    pub radius: [f64; LANES],
+    /// Mass.
+    pub mass: [f64; LANES],
+    /// Tangential history s: read, then replaced by the updated history.
+    pub s: [[f64; LANES]; D],
+    /// Total force on the particle.
+    pub force: [[f64; LANES]; D],
+    /// n × F_t.
+    pub cross: [[f64; LANES]; 3],
+    /// The normal damping, tangential and cohesion parts of the force (for the energy budget).
+    pub parts: Parts<D>,
+}
+
+/// The energy budget's parts of a batch's forces.
+#[derive(Clone, Debug)]
+pub struct Parts<const D: usize> {
+    /// Normal damping part.
+    pub damping: [[f64; LANES]; D],
+    /// Tangential part.
+    pub tangential: [[f64; LANES]; D],
+    /// Cohesion part.
+    pub cohesion: [[f64; LANES]; D],
+}
+
+impl<const D: usize> Default for Parts<D> {
+    fn default() -> Self {
+        Self {
+            damping: [[0.0; LANES]; D],
+            tangential: [[0.0; LANES]; D],
+            cohesion: [[0.0; LANES]; D],
         }
-        let shrmag = dot(&s, &s).sqrt();
-        if UPDATE {
-            let rsht = dot(&s, &n);
-            for c in 0..D {
-                s[c] -= n[c] * rsht;
-            }
+    }
+}
+
+impl<const D: usize> Default for WallBatch<D> {
+    fn default() -> Self {
+        Self {
+            len: 0,
+            slot: [0; LANES],
+            n: [[0.0; LANES]; D],
+            r: [0.0; LANES],
+            r_eff: [0.0; LANES],
+            vr: [[0.0; LANES]; D],
+            w: [[0.0; LANES]; 3],
+            radius: [0.0; LANES],
+            mass: [0.0; LANES],
+            s: [[0.0; LANES]; D],
+            force: [[0.0; LANES]; D],
+            cross: [[0.0; LANES]; 3],
+            parts: Parts::default(),
         }
-        let damp_v: [f64; D] = std::array::from_fn(|c| vtr[c] * damp);
-        let ft0: [f64; D] = std::array::from_fn(|c| -(s[c] * p.kt + damp_v[c]) * nf.polyhertz);
-        let fs = dot(&ft0, &ft0).sqrt();
-        let fn_lim = p.mu * nf.total.abs();
-        let truncated = fs > fn_lim;
-        let slipping_spring = shrmag != 0.0;
-        let ratio = fn_lim / fs;
-        let rescale = truncated && slipping_spring && kt_positive;
-        let ft: [f64; D] = std::array::from_fn(|c| {
-            let scaled = if slipping_spring { ft0[c] * ratio } else { 0.0 };
-            if truncated {
-                scaled
-            } else {
-                ft0[c]
-            }
-        });
-        for c in 0..D {
-            let dv = damp_v[c] / p.kt;
-            let rescaled = (s[c] + dv) * ratio - dv;
-            b.s[c][l] = if rescale { rescaled } else { s[c] };
+    }
+}
+
+/// [`eval`] for a batch of wall contacts: the law of [`super::interact`] on
+/// [`Geometry::wall`], with `p` the wall's parameters.
+pub fn eval_walls<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
+    b: &mut WallBatch<D>,
+    p: &ContactParams,
+    slots: &Slots<C, R, Dm, N>,
+    dt: f64,
+    update: bool,
+    parts: bool,
+) where
+    R: Sync,
+{
+    let op = EvalWalls {
+        b,
+        p,
+        slots,
+        dt,
+        update,
+        parts,
+    };
+    pulp::Arch::new().dispatch(op);
+}
+
+/// [`eval_walls`]'s arguments, for `pulp`'s run-time dispatch.
+struct EvalWalls<'a, const D: usize, C, R, Dm, N> {
+    b: &'a mut WallBatch<D>,
+    p: &'a ContactParams,
+    slots: &'a Slots<C, R, Dm, N>,
+    dt: f64,
+    update: bool,
+    parts: bool,
+}
+
+impl<const D: usize, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::WithSimd
+    for EvalWalls<'_, D, C, R, Dm, N>
+{
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let (b, p, s, dt) = (self.b, self.p, self.slots, self.dt);
+        match (self.update, self.parts) {
+            (true, true) => wall_lanes::<D, C, R, Dm, N, true, true>(b, p, s, dt),
+            (true, false) => wall_lanes::<D, C, R, Dm, N, true, false>(b, p, s, dt),
+            (false, true) => wall_lanes::<D, C, R, Dm, N, false, true>(b, p, s, dt),
+            (false, false) => wall_lanes::<D, C, R, Dm, N, false, false>(b, p, s, dt),
         }
-        // Cohesion, then the force and its parts as `interact` assembles them.
-        let f_coh = if C::ACTIVE {
-            slots.cohesion.force(pair_area(r, ri, rj))
-        } else {
-            0.0
+    }
+}
+
+/// The wall law, lane by lane, as [`lanes`].
+#[inline(always)]
+fn wall_lanes<
+    const D: usize,
+    C: Cohesion,
+    R,
+    Dm: Damping,
+    N: NormalLaw,
+    const UPDATE: bool,
+    const PARTS: bool,
+>(
+    b: &mut WallBatch<D>,
+    p: &ContactParams,
+    slots: &Slots<C, R, Dm, N>,
+    dt: f64,
+) {
+    let m = b.len.min(LANES);
+    let kt_positive = p.kt > 0.0;
+    for l in 0..m {
+        // Geometry::wall.
+        let (r, radius) = (b.r[l], b.radius[l]);
+        let n: [f64; D] = std::array::from_fn(|c| b.n[c][l]);
+        let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
+        let vn = dot(&vr, &n);
+        let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
+        let wr: [f64; 3] = std::array::from_fn(|c| b.w[c][l] * radius);
+        let wxn = cross(&wr, &to3(&n));
+        let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
+        let g = Geometry::<D> {
+            n: Vect::<D>::from(n),
+            r,
+            delta: radius - r,
+            r_eff: b.r_eff[l],
+            m_eff: b.mass[l],
+            vn,
+            vtr: Vect::<D>::from(vtr),
         };
-        let fn_total = nf.total - f_coh;
-        let ftc = cross(&to3(&n), &to3(&ft));
+        let o = law::<D, C, R, Dm, N, UPDATE>(
+            p,
+            slots,
+            &g,
+            std::array::from_fn(|c| b.s[c][l]),
+            || wall_area(r, radius),
+            dt,
+            kt_positive,
+        );
+        store::<D, PARTS>(&o, l, &mut b.s, &mut b.force, &mut b.cross, &mut b.parts);
+    }
+}
+
+/// What the law gives one contact.
+struct LaneOut<const D: usize> {
+    s: [f64; D],
+    force: [f64; D],
+    cross: [f64; 3],
+    damping: [f64; D],
+    tangential: [f64; D],
+    cohesion: [f64; D],
+}
+
+/// Stores lane `l`'s results (the parts only with `PARTS`).
+#[inline(always)]
+fn store<const D: usize, const PARTS: bool>(
+    o: &LaneOut<D>,
+    l: usize,
+    s: &mut [[f64; LANES]; D],
+    force: &mut [[f64; LANES]; D],
+    cross: &mut [[f64; LANES]; 3],
+    parts: &mut Parts<D>,
+) {
+    for c in 0..D {
+        s[c][l] = o.s[c];
+        force[c][l] = o.force[c];
+        if PARTS {
+            parts.damping[c][l] = o.damping[c];
+            parts.tangential[c][l] = o.tangential[c];
+            parts.cohesion[c][l] = o.cohesion[c];
+        }
+    }
+    for c in 0..3 {
+        cross[c][l] = o.cross[c];
+    }
+}
+
+/// The law of [`super::interact`] after the geometry `g` (no rolling), for the history `s`:
+/// the normal force of the [`super::normal::NormalLaw`] and [`super::restitution_damping::Damping`]
+/// slots, [`super::tangential_history::force`] with its branches as selects, cohesion on the
+/// contact area `area` (pair or wall), the force and its parts as `interact` assembles them.
+#[inline(always)]
+fn law<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool>(
+    p: &ContactParams,
+    slots: &Slots<C, R, Dm, N>,
+    g: &Geometry<D>,
+    mut s: [f64; D],
+    area: impl FnOnce() -> f64,
+    dt: f64,
+    kt_positive: bool,
+) -> LaneOut<D> {
+    let n: [f64; D] = g.n.into();
+    let vtr: [f64; D] = g.vtr.into();
+    // Normal force and the tangential damping coefficient.
+    let nf = normal::normal_force::<D, N, Dm>(p, &slots.damping, g);
+    let damp = slots.damping.tangential(p, g, nf.polyhertz);
+    // tangential_history::force, its branches as selects.
+    if UPDATE {
         for c in 0..D {
-            b.force[c][l] = n[c] * fn_total + ft[c];
-            b.damping[c][l] = n[c] * nf.damping;
-            b.tangential[c][l] = ft[c];
-            b.cohesion[c][l] = n[c] * (-f_coh);
+            s[c] += vtr[c] * dt;
         }
-        for c in 0..3 {
-            b.cross[c][l] = ftc[c];
+    }
+    let shrmag = dot(&s, &s).sqrt();
+    if UPDATE {
+        let rsht = dot(&s, &n);
+        for c in 0..D {
+            s[c] -= n[c] * rsht;
         }
+    }
+    let damp_v: [f64; D] = std::array::from_fn(|c| vtr[c] * damp);
+    let ft0: [f64; D] = std::array::from_fn(|c| -(s[c] * p.kt + damp_v[c]) * nf.polyhertz);
+    let fs = dot(&ft0, &ft0).sqrt();
+    let fn_lim = p.mu * nf.total.abs();
+    let truncated = fs > fn_lim;
+    let slipping_spring = shrmag != 0.0;
+    let ratio = fn_lim / fs;
+    let rescale = truncated && slipping_spring && kt_positive;
+    let ft: [f64; D] = std::array::from_fn(|c| {
+        let scaled = if slipping_spring { ft0[c] * ratio } else { 0.0 };
+        if truncated {
+            scaled
+        } else {
+            ft0[c]
+        }
+    });
+    let s_out: [f64; D] = std::array::from_fn(|c| {
+        let dv = damp_v[c] / p.kt;
+        let rescaled = (s[c] + dv) * ratio - dv;
+        if rescale {
+            rescaled
+        } else {
+            s[c]
+        }
+    });
+    // Cohesion, then the force and its parts as `interact` assembles them.
+    let f_coh = if C::ACTIVE {
+        slots.cohesion.force(area())
+    } else {
+        0.0
+    };
+    let fn_total = nf.total - f_coh;
+    LaneOut {
+        s: s_out,
+        force: std::array::from_fn(|c| n[c] * fn_total + ft[c]),
+        cross: cross(&to3(&n), &to3(&ft)),
+        damping: std::array::from_fn(|c| n[c] * nf.damping),
+        tangential: ft,
+        cohesion: std::array::from_fn(|c| n[c] * (-f_coh)),
     }
 }
 
@@ -343,15 +596,24 @@ mod tests {
                 want.push((it, h));
             }
             b.len = LANES;
-            eval(&mut b, &p, &slots, 1.0e-5, update);
+            // Without the parts, the same force, torque and history bits.
+            let mut lean = b.clone();
+            eval(&mut lean, &p, &slots, 1.0e-5, update, false);
+            eval(&mut b, &p, &slots, 1.0e-5, update, true);
+            let bits = |a: &[[f64; LANES]]| -> Vec<u64> {
+                a.iter().flatten().map(|v| v.to_bits()).collect()
+            };
+            assert_eq!(bits(&lean.force), bits(&b.force));
+            assert_eq!(bits(&lean.s), bits(&b.s));
+            assert_eq!(bits(&lean.cross), bits(&b.cross));
             for (l, (it, h)) in want.iter().enumerate() {
                 let bits = |v: f64| v.to_bits();
                 for c in 0..D {
                     assert_eq!(bits(b.force[c][l]), bits(it.force[c]), "force lane {l}");
                     assert_eq!(bits(b.s[c][l]), bits(h[c]), "history lane {l}");
-                    assert_eq!(bits(b.damping[c][l]), bits(it.damping[c]));
-                    assert_eq!(bits(b.tangential[c][l]), bits(it.tangential[c]));
-                    assert_eq!(bits(b.cohesion[c][l]), bits(it.cohesion[c]));
+                    assert_eq!(bits(b.parts.damping[c][l]), bits(it.damping[c]));
+                    assert_eq!(bits(b.parts.tangential[c][l]), bits(it.tangential[c]));
+                    assert_eq!(bits(b.parts.cohesion[c][l]), bits(it.cohesion[c]));
                 }
                 for c in 0..3 {
                     assert_eq!(
@@ -368,6 +630,144 @@ mod tests {
             "seed {seed}: only {truncated} truncated contacts"
         );
         assert!(zero_hist > 4);
+    }
+
+    /// As `check`, for sphere–wall contacts against `Geometry::wall` and `interact` with the
+    /// wall area for cohesion: random unit normals, distances from 5 % of R inside to just
+    /// touching, wall speeds to 1 m/s, and curved-wall R_eff 1 % above R half of the time.
+    fn check_walls<const D: usize, C: Cohesion, Dm: Damping, N: NormalLaw>(
+        slots: Slots<C, NoRolling, Dm, N>,
+        p: ContactParams,
+        seed: u64,
+    ) {
+        let mut rng = Rng::new(seed);
+        let mut u = |a: f64, b: f64| a + (b - a) * rng.uniform();
+        let mut truncated = 0;
+        for update in [true, false] {
+            for parts in [true, false] {
+                let mut b = WallBatch::<D>::default();
+                let mut want = Vec::new();
+                for l in 0..LANES {
+                    let radius = u(0.9e-3, 1.1e-3);
+                    let dir: [f64; D] = std::array::from_fn(|_| u(-1.0, 1.0));
+                    let n = Vect::<D>::from(dir).normalize();
+                    let r = radius * (1.0 - 0.05 * u(0.0, 1.0).powi(3)) - 1.0e-12;
+                    let r_eff = if l % 2 == 0 { radius } else { radius * 1.0101 };
+                    let v = Vect::<D>::from_fn(|_, _| u(-1.0, 1.0));
+                    let mut v_wall = Vect::<D>::zeros();
+                    v_wall[D - 1] = u(0.0, 0.5);
+                    let mut w = Vector3::new(u(-1e3, 1e3), u(-1e3, 1e3), u(-1e3, 1e3));
+                    if D == 2 {
+                        w.x = 0.0;
+                        w.y = 0.0;
+                    }
+                    let mass = u(1e-5, 2e-5);
+                    let mut h = if l % 4 == 0 {
+                        Vect::<D>::zeros()
+                    } else {
+                        Vect::<D>::from_fn(|_, _| u(-1.0, 1.0) * 1e-5 * 10f64.powf(u(-3.0, 1.0)))
+                    };
+                    let g = Geometry::wall(n, r, &v, &v_wall, &w, radius, r_eff, mass).unwrap();
+                    b.slot[l] = l as u32;
+                    let vr = v - v_wall;
+                    for c in 0..D {
+                        b.n[c][l] = n[c];
+                        b.vr[c][l] = vr[c];
+                        b.s[c][l] = h[c];
+                    }
+                    for c in 0..3 {
+                        b.w[c][l] = w[c];
+                    }
+                    (b.r[l], b.r_eff[l], b.radius[l], b.mass[l]) = (r, r_eff, radius, mass);
+                    let mut rh = Vector3::zeros();
+                    let it = interact(
+                        &p,
+                        &slots,
+                        &g,
+                        || wall_area(r, radius),
+                        || w,
+                        &mut h,
+                        &mut rh,
+                        1.0e-5,
+                        update,
+                    );
+                    let fn_lim = p.mu
+                        * normal::normal_force::<D, N, Dm>(&p, &slots.damping, &g)
+                            .total
+                            .abs();
+                    let fs = it.tangential.norm();
+                    if fs > 0.0 && (fs - fn_lim).abs() < 1e-9 * fs {
+                        truncated += 1;
+                    }
+                    want.push((it, h));
+                }
+                b.len = LANES;
+                eval_walls(&mut b, &p, &slots, 1.0e-5, update, parts);
+                let bits = |v: f64| v.to_bits();
+                for (l, (it, h)) in want.iter().enumerate() {
+                    for c in 0..D {
+                        assert_eq!(bits(b.force[c][l]), bits(it.force[c]), "force lane {l}");
+                        assert_eq!(bits(b.s[c][l]), bits(h[c]), "history lane {l}");
+                        if parts {
+                            assert_eq!(bits(b.parts.damping[c][l]), bits(it.damping[c]));
+                            assert_eq!(bits(b.parts.tangential[c][l]), bits(it.tangential[c]));
+                            assert_eq!(bits(b.parts.cohesion[c][l]), bits(it.cohesion[c]));
+                        }
+                    }
+                    for c in 0..3 {
+                        assert_eq!(bits(b.cross[c][l]), bits(it.n_cross_ft[c]), "lane {l}");
+                    }
+                }
+            }
+        }
+        assert!(truncated > 4, "seed {seed}: only {truncated} truncated");
+    }
+
+    // Each call evaluates 256 random wall contacts both ways: microseconds.
+    #[test]
+    fn wall_batch_matches_the_scalar_wall_law_bit_for_bit() {
+        let p = ContactParams::default();
+        // A wall's own μ and limit_damping (as `walls_block` passes them).
+        let wall = ContactParams {
+            mu: 0.3,
+            limit_damping: true,
+            gamma_n: 5.0e4,
+            ..p
+        };
+        check_walls::<3, _, _, _>(
+            Slots::<NoCohesion, NoRolling, LammpsGamma>::default(),
+            p,
+            11,
+        );
+        check_walls::<2, _, _, _>(
+            Slots::<NoCohesion, NoRolling, LammpsGamma>::default(),
+            p,
+            12,
+        );
+        check_walls::<3, _, _, _>(
+            Slots::<NoCohesion, NoRolling, LammpsGamma>::default(),
+            wall,
+            13,
+        );
+        let hooke = Slots::<NoCohesion, NoRolling, LammpsGamma>::default()
+            .with_normal(Hooke)
+            .damped(Restitution::for_law::<Hooke>(0.3));
+        let p_hooke = ContactParams {
+            kn: 2.0e3,
+            kt: 570.0,
+            ..p
+        };
+        check_walls::<3, _, _, _>(hooke, p_hooke, 14);
+        let cohesive = Slots {
+            cohesion: Sjkr {
+                energy_density: 3.0e5,
+            },
+            rolling: NoRolling,
+            damping: LammpsGamma,
+            normal: crate::contact::hertz::Hertz,
+        };
+        check_walls::<2, _, _, _>(cohesive, p, 15);
+        check_walls::<3, _, _, _>(cohesive, p, 16);
     }
 
     // Each call evaluates 128 random contacts both ways: microseconds.
