@@ -771,11 +771,7 @@ impl<const D: usize> Simulation<D> {
                     wb.len = 0;
                 };
                 for (w, wall) in walls.iter().enumerate() {
-                    let cpw = ContactParams {
-                        mu: wall.friction.unwrap_or(cp.mu),
-                        limit_damping: wall.limit_damping.unwrap_or(cp.limit_damping),
-                        ..cp
-                    };
+                    let cpw = wall.params(&cp);
                     for q in q0..q1 {
                         let a = a0 + q;
                         let r = radius[a];
@@ -1520,11 +1516,7 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
             }
             continue;
         };
-        let cpw = ContactParams {
-            mu: wall.friction.unwrap_or(cp.mu),
-            limit_damping: wall.limit_damping.unwrap_or(cp.limit_damping),
-            ..cp
-        };
+        let cpw = wall.params(&cp);
         let it = interact(
             &cpw,
             slots,

@@ -13,6 +13,7 @@
 //!   particles whose centre lies within its span (its rim is not modelled). The wall velocity
 //!   enters the relative velocity of the contact.
 
+use crate::contact::ContactParams;
 use crate::vector::Vect;
 use serde::{Deserialize, Serialize};
 
@@ -220,6 +221,16 @@ pub enum ShapeAt<const D: usize> {
 }
 
 impl<const D: usize> WallAt<D> {
+    /// The material's contact parameters `cp` with this wall's own μ and `limit_damping`.
+    #[inline]
+    pub fn params(&self, cp: &ContactParams) -> ContactParams {
+        ContactParams {
+            mu: self.friction.unwrap_or(cp.mu),
+            limit_damping: self.limit_damping.unwrap_or(cp.limit_damping),
+            ..*cp
+        }
+    }
+
     /// The contact of a sphere (centre `x`, radius `radius`) with this wall, if the sphere
     /// reaches it. The caller has checked [`WallAt::active`].
     #[inline(always)]
