@@ -29,7 +29,7 @@ pub enum Curvature {
 }
 
 /// Geometry of a wall.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum WallShape<const D: usize> {
     /// Half-space boundary through `point` with unit inward `normal`.
     Plane {
@@ -151,7 +151,7 @@ impl<const D: usize> Wall<D> {
             WallShape::Plane { point, normal } => {
                 let mut p = *point;
                 p[D - 1] += dz;
-                ShapeAt::Plane {
+                WallShape::Plane {
                     point: p,
                     normal: *normal,
                 }
@@ -162,7 +162,7 @@ impl<const D: usize> Wall<D> {
                 z_lo,
                 z_hi,
                 curvature,
-            } => ShapeAt::Cylinder {
+            } => WallShape::Cylinder {
                 center: *center,
                 radius: *radius,
                 z_lo: z_lo + dz,
@@ -185,39 +185,14 @@ impl<const D: usize> Wall<D> {
 pub struct WallAt<const D: usize> {
     /// Whether the wall exists at that time.
     pub active: bool,
-    /// Its geometry at that time.
-    pub shape: ShapeAt<D>,
+    /// Its geometry at that time (a lifted wall's offset added to its point or span).
+    pub shape: WallShape<D>,
     /// Velocity of its surface (m/s).
     pub v_wall: Vect<D>,
     /// As [`Wall::friction`].
     pub friction: Option<f64>,
     /// As [`Wall::limit_damping`].
     pub limit_damping: Option<bool>,
-}
-
-/// [`WallShape`] at one time: a lifted wall's offset added.
-#[derive(Clone, Copy, Debug)]
-pub enum ShapeAt<const D: usize> {
-    /// A plane through `point` with unit inward `normal`.
-    Plane {
-        /// A point on the plane (m).
-        point: Vect<D>,
-        /// Unit inward normal.
-        normal: Vect<D>,
-    },
-    /// A vertical cylinder spanning [`z_lo`, `z_hi`] at that time.
-    Cylinder {
-        /// Axis position (x, y) (m).
-        center: [f64; 2],
-        /// Inner radius R_c (m).
-        radius: f64,
-        /// Lower end (m).
-        z_lo: f64,
-        /// Upper end (m).
-        z_hi: f64,
-        /// Curved-wall radius convention.
-        curvature: Curvature,
-    },
 }
 
 impl<const D: usize> WallAt<D> {
@@ -237,7 +212,7 @@ impl<const D: usize> WallAt<D> {
     pub fn contact(&self, x: &Vect<D>, radius: f64) -> Option<WallContact<D>> {
         let v_wall = self.v_wall;
         match &self.shape {
-            ShapeAt::Plane { point, normal } => {
+            WallShape::Plane { point, normal } => {
                 let d = (x - point).dot(normal);
                 (d < radius).then_some(WallContact {
                     n: *normal,
@@ -246,7 +221,7 @@ impl<const D: usize> WallAt<D> {
                     v_wall,
                 })
             }
-            ShapeAt::Cylinder {
+            WallShape::Cylinder {
                 center,
                 radius: rc,
                 z_lo,

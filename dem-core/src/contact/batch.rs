@@ -145,10 +145,46 @@ pub fn eval<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
     pulp::Arch::new().dispatch(op);
 }
 
-/// [`eval`]'s arguments, for `pulp`'s run-time dispatch: `with_simd` is inlined into a function
-/// compiled for the detected instruction set, and the plain loop in [`lanes`] with it.
-struct Eval<'a, const D: usize, C, R, Dm, N> {
-    b: &'a mut Batch<D>,
+/// A batch the law runs over: [`Batch`] (pairs, [`lanes`]) or [`WallBatch`] (one wall's
+/// contacts, [`wall_lanes`]).
+trait Lanes {
+    fn lanes<C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool, const PARTS: bool>(
+        &mut self,
+        p: &ContactParams,
+        slots: &Slots<C, R, Dm, N>,
+        dt: f64,
+    );
+}
+
+impl<const D: usize> Lanes for Batch<D> {
+    #[inline(always)]
+    fn lanes<C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool, const PARTS: bool>(
+        &mut self,
+        p: &ContactParams,
+        slots: &Slots<C, R, Dm, N>,
+        dt: f64,
+    ) {
+        lanes::<D, C, R, Dm, N, UPDATE, PARTS>(self, p, slots, dt);
+    }
+}
+
+impl<const D: usize> Lanes for WallBatch<D> {
+    #[inline(always)]
+    fn lanes<C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool, const PARTS: bool>(
+        &mut self,
+        p: &ContactParams,
+        slots: &Slots<C, R, Dm, N>,
+        dt: f64,
+    ) {
+        wall_lanes::<D, C, R, Dm, N, UPDATE, PARTS>(self, p, slots, dt);
+    }
+}
+
+/// [`eval`]'s and [`eval_walls`]'s arguments, for `pulp`'s run-time dispatch: `with_simd` is
+/// inlined into a function compiled for the detected instruction set, and the plain loop of
+/// the batch's [`Lanes`] with it.
+struct Eval<'a, B, C, R, Dm, N> {
+    b: &'a mut B,
     p: &'a ContactParams,
     slots: &'a Slots<C, R, Dm, N>,
     dt: f64,
@@ -156,18 +192,18 @@ struct Eval<'a, const D: usize, C, R, Dm, N> {
     parts: bool,
 }
 
-impl<const D: usize, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::WithSimd
-    for Eval<'_, D, C, R, Dm, N>
+impl<B: Lanes, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::WithSimd
+    for Eval<'_, B, C, R, Dm, N>
 {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) {
         let (b, p, s, dt) = (self.b, self.p, self.slots, self.dt);
         match (self.update, self.parts) {
-            (true, true) => lanes::<D, C, R, Dm, N, true, true>(b, p, s, dt),
-            (true, false) => lanes::<D, C, R, Dm, N, true, false>(b, p, s, dt),
-            (false, true) => lanes::<D, C, R, Dm, N, false, true>(b, p, s, dt),
-            (false, false) => lanes::<D, C, R, Dm, N, false, false>(b, p, s, dt),
+            (true, true) => b.lanes::<C, R, Dm, N, true, true>(p, s, dt),
+            (true, false) => b.lanes::<C, R, Dm, N, true, false>(p, s, dt),
+            (false, true) => b.lanes::<C, R, Dm, N, false, true>(p, s, dt),
+            (false, false) => b.lanes::<C, R, Dm, N, false, false>(p, s, dt),
         }
     }
 }
@@ -312,7 +348,7 @@ pub fn eval_walls<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
 ) where
     R: Sync,
 {
-    let op = EvalWalls {
+    let op = Eval {
         b,
         p,
         slots,
@@ -321,32 +357,6 @@ pub fn eval_walls<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
         parts,
     };
     pulp::Arch::new().dispatch(op);
-}
-
-/// [`eval_walls`]'s arguments, for `pulp`'s run-time dispatch.
-struct EvalWalls<'a, const D: usize, C, R, Dm, N> {
-    b: &'a mut WallBatch<D>,
-    p: &'a ContactParams,
-    slots: &'a Slots<C, R, Dm, N>,
-    dt: f64,
-    update: bool,
-    parts: bool,
-}
-
-impl<const D: usize, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::WithSimd
-    for EvalWalls<'_, D, C, R, Dm, N>
-{
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) {
-        let (b, p, s, dt) = (self.b, self.p, self.slots, self.dt);
-        match (self.update, self.parts) {
-            (true, true) => wall_lanes::<D, C, R, Dm, N, true, true>(b, p, s, dt),
-            (true, false) => wall_lanes::<D, C, R, Dm, N, true, false>(b, p, s, dt),
-            (false, true) => wall_lanes::<D, C, R, Dm, N, false, true>(b, p, s, dt),
-            (false, false) => wall_lanes::<D, C, R, Dm, N, false, false>(b, p, s, dt),
-        }
-    }
 }
 
 /// The wall law, lane by lane, as [`lanes`].
