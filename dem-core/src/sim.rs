@@ -445,8 +445,8 @@ impl<const D: usize> Simulation<D> {
                 self.rebuild(sort);
             }
             self.neighbors.search_seconds += search.elapsed().as_secs_f64();
+            // The force pass ends with velocity Verlet's second half kick, particle by particle.
             self.compute_forces::<C, R, Dm, N, G, DR>(slots, true);
-            self.final_integrate();
             if self.config.check_every > 0 && self.step.is_multiple_of(self.config.check_every) {
                 self.check()?;
             }
@@ -515,25 +515,6 @@ impl<const D: usize> Simulation<D> {
         moved || limit.is_none()
     }
 
-    /// Velocity Verlet second half (LAMMPS `FixNVESphere::final_integrate`).
-    fn final_integrate(&mut self) {
-        let dtf = 0.5 * self.config.dt;
-        let p = &mut self.particles;
-        p.v.par_chunks_mut(MIN_LEN)
-            .zip(p.omega.par_chunks_mut(MIN_LEN))
-            .zip(p.f.par_chunks(MIN_LEN))
-            .zip(p.torque.par_chunks(MIN_LEN))
-            .zip(p.mass.par_chunks(MIN_LEN).zip(p.radius.par_chunks(MIN_LEN)))
-            .for_each(|((((v, w), f), t), (m, r))| {
-                let n = v.len();
-                let (w, f, t, m, r) = (&mut w[..n], &f[..n], &t[..n], &m[..n], &r[..n]);
-                for a in 0..n {
-                    v[a] += f[a] * (dtf / m[a]);
-                    w[a] += t[a] * (dtf / (INERTIA_FACTOR * r[a] * r[a] * m[a]));
-                }
-            });
-    }
-
     /// Walls that stopped existing between `t_old` and now take their contacts' elastic energy
     /// with them; the budget books it as `work.wall_removal`.
     fn account_removed_walls(&mut self, t_old: f64) {
@@ -549,15 +530,19 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
-    /// Force and torque on every particle; `update` = a real step (history and work updated).
+    /// Force and torque on every particle; `update` = a real step (history and work updated,
+    /// and the velocities advanced by velocity Verlet's second half kick).
     ///
     /// Each pair once (its force on i, n × F_t, and with a rolling model its torque), added to
     /// both of its particles in list order, so that a particle's contacts are summed in the
-    /// order of its partners' array index; then per particle its walls, gravity and drag, and
-    /// the booked powers. The work runs over contiguous particle ranges, one per task, in
-    /// cache-sized blocks, the pairs reaching across ranges first ([`crate::schedule`]), with
-    /// the bits of the serial walk. Storage the selected slots do not use (rolling torques and
-    /// histories, the budget's parts) is empty and never touched.
+    /// order of its partners' array index; then per particle its walls, gravity and drag, the
+    /// booked powers and, in a step, the half kick v += ½Δt F/m, ω += ½Δt τ/I (LAMMPS
+    /// `FixNVESphere::final_integrate`): no law reads a particle's velocities once its
+    /// contacts are all added, so the kick needs no pass of its own over the arrays. The work
+    /// runs over contiguous particle ranges, one per task, in cache-sized blocks, the pairs
+    /// reaching across ranges first ([`crate::schedule`]), with the bits of the serial walk.
+    /// Storage the selected slots do not use (rolling torques and histories, the budget's
+    /// parts) is empty and never touched.
     fn compute_forces<
         C: Cohesion,
         R: Rolling,
@@ -625,7 +610,7 @@ impl<const D: usize> Simulation<D> {
             mass,
             ..
         } = &mut self.particles;
-        let (x, v, omega, radius, mass) = (&*x, &*v, &*omega, &*radius, &*mass);
+        let (x, radius, mass) = (&*x, &*radius, &*mass);
         let t = self.time;
         // Each wall's position and settings at t, once for all particles.
         s.walls_at.clear();
@@ -633,56 +618,73 @@ impl<const D: usize> Simulation<D> {
         let walls = &s.walls_at[..];
         let gravity = self.config.gravity;
         let drag = self.config.drag;
-        // The law of one pair (i, j); None when out of contact (its histories reset).
-        let pair_kernel =
-            |h: &mut Vect<D>, rh: &mut Vector3<f64>, i: usize, j: usize| -> Option<PairRes<D>> {
-                let (ri, rj) = (radius[i], radius[j]);
-                match Geometry::pair(
-                    &x[i], &x[j], &v[i], &v[j], &omega[i], &omega[j], ri, rj, mass[i], mass[j],
-                ) {
-                    None => {
-                        reset_history(h);
-                        if R::HISTORY {
-                            reset_history(rh);
-                        }
-                        None
+        // The law of one pair (i, j); None when out of contact (its histories reset). The
+        // velocities of i and j are `vo.v[i - vo.at]` and `vo.omega[i - vo.at]` (phase 2 reads
+        // them from its own range, whose velocities it advances).
+        let pair_kernel = |h: &mut Vect<D>,
+                           rh: &mut Vector3<f64>,
+                           i: usize,
+                           j: usize,
+                           vo: Vel<'_, D>|
+         -> Option<PairRes<D>> {
+            let (ri, rj) = (radius[i], radius[j]);
+            let (vi, vj) = (i - vo.at, j - vo.at);
+            let omega = vo.omega;
+            match Geometry::pair(
+                &x[i], &x[j], &vo.v[vi], &vo.v[vj], &omega[vi], &omega[vj], ri, rj, mass[i],
+                mass[j],
+            ) {
+                None => {
+                    reset_history(h);
+                    if R::HISTORY {
+                        reset_history(rh);
                     }
-                    Some(g) => {
-                        let it: Interaction<D> = interact(
-                            &cp,
-                            &slots,
-                            &g,
-                            || pair_area(g.r, ri, rj),
-                            || omega[i] - omega[j],
-                            h,
-                            rh,
-                            dt,
-                            update,
-                        );
-                        Some(PairRes {
-                            force: it.force,
-                            cross: it.n_cross_ft,
-                            parts: PairParts {
-                                damping: it.damping,
-                                tangential: it.tangential,
-                                cohesion: it.cohesion,
-                            },
-                            roll: it.rolling,
-                        })
-                    }
+                    None
                 }
-            };
-        // The law of list pair kk, slot q of the task's pair storage `pm`.
-        let law_at = |pm: &mut PairsMut<'_, D>, q: usize, kk: usize| -> Option<PairRes<D>> {
-            let mut no_rh = Vector3::zeros();
-            let rh = if R::HISTORY {
-                &mut pm.rhist[q]
-            } else {
-                &mut no_rh
-            };
-            pair_kernel(&mut pm.hist[q], rh, pi[kk] as usize, pj[kk] as usize)
+                Some(g) => {
+                    let it: Interaction<D> = interact(
+                        &cp,
+                        &slots,
+                        &g,
+                        || pair_area(g.r, ri, rj),
+                        || omega[vi] - omega[vj],
+                        h,
+                        rh,
+                        dt,
+                        update,
+                    );
+                    Some(PairRes {
+                        force: it.force,
+                        cross: it.n_cross_ft,
+                        parts: PairParts {
+                            damping: it.damping,
+                            tangential: it.tangential,
+                            cohesion: it.cohesion,
+                        },
+                        roll: it.rolling,
+                    })
+                }
+            }
         };
-        // Phase 1: the cross pairs of each range (partner beyond the range), in list order.
+        // The law of list pair kk, slot q of the task's pair storage `pm`.
+        let law_at =
+            |pm: &mut PairsMut<'_, D>, q: usize, kk: usize, vo: Vel<'_, D>| -> Option<PairRes<D>> {
+                let mut no_rh = Vector3::zeros();
+                let rh = if R::HISTORY {
+                    &mut pm.rhist[q]
+                } else {
+                    &mut no_rh
+                };
+                pair_kernel(&mut pm.hist[q], rh, pi[kk] as usize, pj[kk] as usize, vo)
+            };
+        // Phase 1: the cross pairs of each range (partner beyond the range), in list order,
+        // at the velocities before this step's second half kick (all of them: no range has
+        // advanced its own yet).
+        let all = Vel {
+            v: &v[..],
+            omega: &omega[..],
+            at: 0,
+        };
         let cross_phase = |task: usize, mut pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
             out.clear();
             let (k0, k1, a1) = (plan.pairs[task], plan.pairs[task + 1], plan.parts[task + 1]);
@@ -690,7 +692,7 @@ impl<const D: usize> Simulation<D> {
                 if partner(pi, pj, kk) < a1 {
                     continue;
                 }
-                if let Some(res) = law_at(&mut pm, kk - k0, kk) {
+                if let Some(res) = law_at(&mut pm, kk - k0, kk, all) {
                     out.push(Spill { k: kk as u32, res });
                 }
             }
@@ -724,8 +726,6 @@ impl<const D: usize> Simulation<D> {
             dt,
             cp,
             x,
-            v,
-            omega,
             radius,
             mass,
             update,
@@ -790,14 +790,14 @@ impl<const D: usize> Simulation<D> {
                         };
                         let l = wb.len % LANES;
                         wb.slot[l] = q as u32;
-                        let vr = v[a] - wc.v_wall;
+                        let vr = po.v[q] - wc.v_wall;
                         for c in 0..D {
                             wb.n[c][l] = wc.n[c];
                             wb.vr[c][l] = vr[c];
                             wb.s[c][l] = h[c];
                         }
                         for c in 0..3 {
-                            wb.w[c][l] = omega[a][c];
+                            wb.w[c][l] = po.omega[q][c];
                         }
                         (wb.r[l], wb.r_eff[l]) = (wc.r, wc.r_eff);
                         (wb.radius[l], wb.mass[l]) = (r, mass[a]);
@@ -850,7 +850,8 @@ impl<const D: usize> Simulation<D> {
                 } else {
                     &mut []
                 };
-                wall_sum(&walls_in, &slots, a, &mut cs, wh, whr);
+                let va = (&out.v[q], &out.omega[q]);
+                wall_sum(&walls_in, &slots, a, va, &mut cs, wh, whr);
             }
             let ContactSum {
                 mut f,
@@ -870,7 +871,7 @@ impl<const D: usize> Simulation<D> {
             }
             if DR {
                 if let Some(dr) = &drag {
-                    f_drag = dr.force(r, &v[a]);
+                    f_drag = dr.force(r, &out.v[q]);
                     f += f_drag;
                 }
             }
@@ -880,13 +881,21 @@ impl<const D: usize> Simulation<D> {
             }
             out.f[q] = f;
             out.torque[q] = torque;
-            if update && budget {
-                // Powers at the full-step velocity v_n = v_{n-1/2} + ½Δt F_n/m: with it the
-                // booked work telescopes exactly with velocity Verlet's kinetic energy.
-                let dtf = 0.5 * dt;
-                let m = mass[a];
-                let v_full = v[a] + f * (dtf / m);
-                let w_full = omega[a] + torque * (dtf / (INERTIA_FACTOR * r * r * m));
+            if !update {
+                return;
+            }
+            // Velocity Verlet's second half kick (LAMMPS `FixNVESphere::final_integrate`):
+            // v_n = v_{n-1/2} + ½Δt F_n/m, ω likewise with I = (2/5) m R². No law of this step
+            // reads the particle's velocities after this: its pairs and walls are all added.
+            let dtf = 0.5 * dt;
+            let m = mass[a];
+            let v_full = out.v[q] + f * (dtf / m);
+            let w_full = out.omega[q] + torque * (dtf / (INERTIA_FACTOR * r * r * m));
+            out.v[q] = v_full;
+            out.omega[q] = w_full;
+            if budget {
+                // Powers at the full-step velocity: with it the booked work telescopes exactly
+                // with velocity Verlet's kinetic energy.
                 out.pp[q] = [
                     -fd.dot(&v_full),
                     -(ft.dot(&v_full) + torque_t.dot(&w_full)),
@@ -931,7 +940,7 @@ impl<const D: usize> Simulation<D> {
                     // No cross pair before kc.
                     if kk >= kc && partner(pi, pj, kk) >= a1 {
                         cross_owner(kk, mine, &mut c, &mut po, a0);
-                    } else if let Some(r) = law_at(&mut pm, kk - k0, kk) {
+                    } else if let Some(r) = law_at(&mut pm, kk - k0, kk, po.vel(a0)) {
                         count += 1;
                         add_res::<D, R>(&mut po, pi[kk] as usize - a0, true, &r, budget);
                         add_res::<D, R>(&mut po, pj[kk] as usize - a0, false, &r, budget);
@@ -965,9 +974,12 @@ impl<const D: usize> Simulation<D> {
                     return;
                 }
                 let m = bt.len.min(LANES);
-                // The rest of the inputs, for the lanes kept.
+                // The rest of the inputs, for the lanes kept: from the range's own velocities
+                // and masses, cut to one length (so that one bounds check serves the three).
+                let na = po.v.len();
+                let (v, omega, ms) = (&po.v[..na], &po.omega[..na], &mass[a0..a0 + na]);
                 for l in 0..m {
-                    let (i, j) = (bt.i[l] as usize, bt.j[l] as usize);
+                    let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
                     let vr = v[i] - v[j];
                     for c in 0..D {
                         bt.vr[c][l] = vr[c];
@@ -976,7 +988,7 @@ impl<const D: usize> Simulation<D> {
                         bt.wi[c][l] = omega[i][c];
                         bt.wj[c][l] = omega[j][c];
                     }
-                    (bt.mi[l], bt.mj[l]) = (mass[i], mass[j]);
+                    (bt.mi[l], bt.mj[l]) = (ms[i], ms[j]);
                 }
                 batch::eval(bt, &cp, &slots, dt, update, budget);
                 for l in 0..m {
@@ -1067,6 +1079,8 @@ impl<const D: usize> Simulation<D> {
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
         };
         let parts = PartsMut {
+            v,
+            omega,
             f,
             torque,
             parts: &mut s.part_parts,
@@ -1326,14 +1340,21 @@ impl<const D: usize> Simulation<D> {
     }
 }
 
+/// Velocities and angular velocities that a pair law reads: those of particle `i` at
+/// `v[i - at]` (all particles' in phase 1, `at` = 0; a range's own in phase 2).
+#[derive(Clone, Copy)]
+struct Vel<'a, const D: usize> {
+    v: &'a [Vect<D>],
+    omega: &'a [Vector3<f64>],
+    at: usize,
+}
+
 /// Read-only inputs of [`wall_sum`].
 struct WallsIn<'a, const D: usize> {
     walls: &'a [WallAt<D>],
     dt: f64,
     cp: ContactParams,
     x: &'a [Vect<D>],
-    v: &'a [Vect<D>],
-    omega: &'a [Vector3<f64>],
     radius: &'a [f64],
     mass: &'a [f64],
     update: bool,
@@ -1405,6 +1426,10 @@ impl<const D: usize> Split for PairsMut<'_, D> {
 /// rolling arrays empty). `f` and `torque` hold the pair sums (the force and n × F_t) until
 /// the particle kernel replaces them by the particle's force and torque.
 struct PartsMut<'a, const D: usize> {
+    /// Velocities and angular velocities: read by the range's laws, then advanced by the
+    /// second half kick of velocity Verlet once the particle's force is complete.
+    v: &'a mut [Vect<D>],
+    omega: &'a mut [Vector3<f64>],
     f: &'a mut [Vect<D>],
     torque: &'a mut [Vector3<f64>],
     /// The budget's parts of the pair forces, summed.
@@ -1422,6 +1447,8 @@ struct PartsMut<'a, const D: usize> {
 impl<const D: usize> Split for PartsMut<'_, D> {
     fn split_at(self, at: usize) -> (Self, Self) {
         let st = self.stride;
+        let (v0, v1) = self.v.split_at_mut(at);
+        let (o0, o1) = self.omega.split_at_mut(at);
         let (f0, f1) = self.f.split_at_mut(at);
         let (t0, t1) = self.torque.split_at_mut(at);
         let (b0, b1) = split_used(self.parts, at);
@@ -1432,6 +1459,8 @@ impl<const D: usize> Split for PartsMut<'_, D> {
         let (q0, q1) = split_used(self.proll, at);
         (
             Self {
+                v: v0,
+                omega: o0,
                 f: f0,
                 torque: t0,
                 parts: b0,
@@ -1443,6 +1472,8 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 stride: st,
             },
             Self {
+                v: v1,
+                omega: o1,
                 f: f1,
                 torque: t1,
                 parts: b1,
@@ -1454,6 +1485,17 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 stride: st,
             },
         )
+    }
+}
+
+impl<const D: usize> PartsMut<'_, D> {
+    /// The range's velocities, for the laws of its own pairs (`a0`: its first particle).
+    fn vel(&self, a0: usize) -> Vel<'_, D> {
+        Vel {
+            v: self.v,
+            omega: self.omega,
+            at: a0,
+        }
     }
 }
 
@@ -1478,8 +1520,9 @@ struct ContactSum<const D: usize> {
     wall_in: f64,
 }
 
-/// Adds the wall contacts of particle `a` to its contact sums `cs` (its pair sums, the torque
-/// already −R (Σ n × F_t)), updating its wall histories `wh` and wall rolling histories `whr`:
+/// Adds the wall contacts of particle `a` (velocity `va`, angular velocity `wa`) to its contact
+/// sums `cs` (its pair sums, the torque already −R (Σ n × F_t)), updating its wall histories
+/// `wh` and wall rolling histories `whr`:
 /// the sparse form's walls (the dense form's are batched, `walls_block`, with the same bits).
 /// Generic over the contact slots only and kept out of line, so that the particle pass's
 /// gravity/drag instances share it: it is compiled once per contact law.
@@ -1488,11 +1531,12 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     gi: &WallsIn<'_, D>,
     slots: &Slots<C, R, Dm, N>,
     a: usize,
+    (va, wa): (&Vect<D>, &Vector3<f64>),
     cs: &mut ContactSum<D>,
     wh: &mut [Vect<D>],
     whr: &mut [Vector3<f64>],
 ) {
-    let (x, v, omega, mass) = (gi.x, gi.v, gi.omega, gi.mass);
+    let (x, mass) = (gi.x, gi.mass);
     let (dt, cp) = (gi.dt, gi.cp);
     let r = gi.radius[a];
     for (w, wall) in gi.walls.iter().enumerate() {
@@ -1501,10 +1545,8 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
         let rh = if R::HISTORY { &mut whr[w] } else { &mut no_rh };
         let contact = if wall.active {
             wall.contact(&x[a], r).and_then(|wc| {
-                Geometry::wall(
-                    wc.n, wc.r, &v[a], &wc.v_wall, &omega[a], r, wc.r_eff, mass[a],
-                )
-                .map(|g| (wc, g))
+                Geometry::wall(wc.n, wc.r, va, &wc.v_wall, wa, r, wc.r_eff, mass[a])
+                    .map(|g| (wc, g))
             })
         } else {
             None
@@ -1522,7 +1564,7 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
             slots,
             &g,
             || wall_area(wc.r, r),
-            || omega[a],
+            || *wa,
             h,
             rh,
             dt,
