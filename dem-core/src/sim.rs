@@ -716,7 +716,7 @@ impl<const D: usize> Simulation<D> {
                     let kk = sp.k as usize;
                     let b = partner(pi, pj, kk);
                     if (a0..a1).contains(&b) {
-                        add_res::<D, R>(po, b - a0, b == pi[kk] as usize, &sp.res, budget);
+                        add_res::<D, R, C>(po, b - a0, b == pi[kk] as usize, &sp.res, budget);
                     }
                 }
             }
@@ -915,7 +915,7 @@ impl<const D: usize> Simulation<D> {
             |kk: usize, mine: &[Spill<D>], c: &mut usize, po: &mut PartsMut<'_, D>, a0: usize| {
                 if let Some(sp) = mine.get(*c).filter(|sp| sp.k as usize == kk) {
                     let o = owner(kk);
-                    add_res::<D, R>(po, o - a0, o == pi[kk] as usize, &sp.res, budget);
+                    add_res::<D, R, C>(po, o - a0, o == pi[kk] as usize, &sp.res, budget);
                     *c += 1;
                 }
             };
@@ -942,8 +942,8 @@ impl<const D: usize> Simulation<D> {
                         cross_owner(kk, mine, &mut c, &mut po, a0);
                     } else if let Some(r) = law_at(&mut pm, kk - k0, kk, po.vel(a0)) {
                         count += 1;
-                        add_res::<D, R>(&mut po, pi[kk] as usize - a0, true, &r, budget);
-                        add_res::<D, R>(&mut po, pj[kk] as usize - a0, false, &r, budget);
+                        add_res::<D, R, C>(&mut po, pi[kk] as usize - a0, true, &r, budget);
+                        add_res::<D, R, C>(&mut po, pj[kk] as usize - a0, false, &r, budget);
                     }
                 }
                 k = k2;
@@ -1001,15 +1001,19 @@ impl<const D: usize> Simulation<D> {
                             PairParts {
                                 damping: Vect::<D>::from_fn(|c, _| bt.parts.damping[c][l]),
                                 tangential: Vect::<D>::from_fn(|c, _| bt.parts.tangential[c][l]),
-                                cohesion: Vect::<D>::from_fn(|c, _| bt.parts.cohesion[c][l]),
+                                cohesion: if C::ACTIVE {
+                                    Vect::<D>::from_fn(|c, _| bt.parts.cohesion[c][l])
+                                } else {
+                                    Vect::<D>::zeros()
+                                },
                             }
                         } else {
                             PairParts::ZERO
                         },
                         roll: Vector3::zeros(),
                     };
-                    add_res::<D, R>(po, i - a0, true, &r, budget);
-                    add_res::<D, R>(po, j - a0, false, &r, budget);
+                    add_res::<D, R, C>(po, i - a0, true, &r, budget);
+                    add_res::<D, R, C>(po, j - a0, false, &r, budget);
                     hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
                 }
                 bt.len = 0;
@@ -1364,9 +1368,10 @@ struct WallsIn<'a, const D: usize> {
 
 /// Adds a pair's result to one of its particles (`q` within the range of `po`): the pair's i
 /// receives +F and −M, its j −F and +M; both n × F_t. Always inlined: it runs twice per
-/// touching pair, and a call costs about as much as the additions.
+/// touching pair, and a call costs about as much as the additions. Without a cohesion model
+/// the cohesion parts are ±0 and their sums stay +0 from the start, so they are not added.
 #[inline(always)]
-fn add_res<const D: usize, R: Rolling>(
+fn add_res<const D: usize, R: Rolling, C: Cohesion>(
     po: &mut PartsMut<'_, D>,
     q: usize,
     i_side: bool,
@@ -1382,7 +1387,9 @@ fn add_res<const D: usize, R: Rolling>(
             let b = &mut po.parts[q];
             b.damping += r.parts.damping;
             b.tangential += r.parts.tangential;
-            b.cohesion += r.parts.cohesion;
+            if C::ACTIVE {
+                b.cohesion += r.parts.cohesion;
+            }
         }
     } else {
         po.f[q] -= r.force;
@@ -1393,7 +1400,9 @@ fn add_res<const D: usize, R: Rolling>(
             let b = &mut po.parts[q];
             b.damping -= r.parts.damping;
             b.tangential -= r.parts.tangential;
-            b.cohesion -= r.parts.cohesion;
+            if C::ACTIVE {
+                b.cohesion -= r.parts.cohesion;
+            }
         }
     }
     po.torque[q] += r.cross;
