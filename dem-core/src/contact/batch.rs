@@ -145,8 +145,8 @@ pub fn eval<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
     pulp::Arch::new().dispatch(op);
 }
 
-/// A batch the law runs over: [`Batch`] (pairs, [`lanes`]) or [`WallBatch`] (one wall's
-/// contacts, [`wall_lanes`]).
+/// A batch the law runs over, lane by lane: [`Batch`] (pairs) or [`WallBatch`] (one wall's
+/// contacts).
 trait Lanes {
     fn lanes<C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool, const PARTS: bool>(
         &mut self,
@@ -157,6 +157,8 @@ trait Lanes {
 }
 
 impl<const D: usize> Lanes for Batch<D> {
+    /// The law, lane by lane: one straight-line loop body with no branch on the data. `PARTS`:
+    /// whether the budget's parts of the force are stored.
     #[inline(always)]
     fn lanes<C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool, const PARTS: bool>(
         &mut self,
@@ -164,11 +166,47 @@ impl<const D: usize> Lanes for Batch<D> {
         slots: &Slots<C, R, Dm, N>,
         dt: f64,
     ) {
-        lanes::<D, C, R, Dm, N, UPDATE, PARTS>(self, p, slots, dt);
+        let b = self;
+        let m = b.len.min(LANES);
+        let kt_positive = p.kt > 0.0;
+        for l in 0..m {
+            // Geometry::pair.
+            let (ri, rj) = (b.ri[l], b.rj[l]);
+            let del: [f64; D] = std::array::from_fn(|c| b.del[c][l]);
+            let radsum = ri + rj;
+            let r = b.rsq[l].sqrt();
+            let n: [f64; D] = std::array::from_fn(|c| del[c] / r);
+            let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
+            let vn = dot(&vr, &n);
+            let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
+            let wsum: [f64; 3] = std::array::from_fn(|c| b.wi[c][l] * ri + b.wj[c][l] * rj);
+            let wxn = cross(&wsum, &to3(&n));
+            let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
+            let g = Geometry::<D> {
+                n: Vect::<D>::from(n),
+                r,
+                delta: radsum - r,
+                r_eff: ri * rj / radsum,
+                m_eff: b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]),
+                vn,
+                vtr: Vect::<D>::from(vtr),
+            };
+            let o = law::<D, C, R, Dm, N, UPDATE>(
+                p,
+                slots,
+                &g,
+                std::array::from_fn(|c| b.s[c][l]),
+                || pair_area(r, ri, rj),
+                dt,
+                kt_positive,
+            );
+            store::<D, PARTS>(&o, l, &mut b.s, &mut b.force, &mut b.cross, &mut b.parts);
+        }
     }
 }
 
 impl<const D: usize> Lanes for WallBatch<D> {
+    /// The wall law, lane by lane, as the pairs' ([`Batch`]'s `lanes`).
     #[inline(always)]
     fn lanes<C: Cohesion, R, Dm: Damping, N: NormalLaw, const UPDATE: bool, const PARTS: bool>(
         &mut self,
@@ -176,7 +214,39 @@ impl<const D: usize> Lanes for WallBatch<D> {
         slots: &Slots<C, R, Dm, N>,
         dt: f64,
     ) {
-        wall_lanes::<D, C, R, Dm, N, UPDATE, PARTS>(self, p, slots, dt);
+        let b = self;
+        let m = b.len.min(LANES);
+        let kt_positive = p.kt > 0.0;
+        for l in 0..m {
+            // Geometry::wall.
+            let (r, radius) = (b.r[l], b.radius[l]);
+            let n: [f64; D] = std::array::from_fn(|c| b.n[c][l]);
+            let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
+            let vn = dot(&vr, &n);
+            let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
+            let wr: [f64; 3] = std::array::from_fn(|c| b.w[c][l] * radius);
+            let wxn = cross(&wr, &to3(&n));
+            let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
+            let g = Geometry::<D> {
+                n: Vect::<D>::from(n),
+                r,
+                delta: radius - r,
+                r_eff: b.r_eff[l],
+                m_eff: b.mass[l],
+                vn,
+                vtr: Vect::<D>::from(vtr),
+            };
+            let o = law::<D, C, R, Dm, N, UPDATE>(
+                p,
+                slots,
+                &g,
+                std::array::from_fn(|c| b.s[c][l]),
+                || wall_area(r, radius),
+                dt,
+                kt_positive,
+            );
+            store::<D, PARTS>(&o, l, &mut b.s, &mut b.force, &mut b.cross, &mut b.parts);
+        }
     }
 }
 
@@ -205,60 +275,6 @@ impl<B: Lanes, C: Cohesion, R: Sync, Dm: Damping, N: NormalLaw> pulp::WithSimd
             (false, true) => b.lanes::<C, R, Dm, N, false, true>(p, s, dt),
             (false, false) => b.lanes::<C, R, Dm, N, false, false>(p, s, dt),
         }
-    }
-}
-
-/// The law, lane by lane: one straight-line loop body with no branch on the data. `PARTS`:
-/// whether the budget's parts of the force are stored.
-#[inline(always)]
-fn lanes<
-    const D: usize,
-    C: Cohesion,
-    R,
-    Dm: Damping,
-    N: NormalLaw,
-    const UPDATE: bool,
-    const PARTS: bool,
->(
-    b: &mut Batch<D>,
-    p: &ContactParams,
-    slots: &Slots<C, R, Dm, N>,
-    dt: f64,
-) {
-    let m = b.len.min(LANES);
-    let kt_positive = p.kt > 0.0;
-    for l in 0..m {
-        // Geometry::pair.
-        let (ri, rj) = (b.ri[l], b.rj[l]);
-        let del: [f64; D] = std::array::from_fn(|c| b.del[c][l]);
-        let radsum = ri + rj;
-        let r = b.rsq[l].sqrt();
-        let n: [f64; D] = std::array::from_fn(|c| del[c] / r);
-        let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
-        let vn = dot(&vr, &n);
-        let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
-        let wsum: [f64; 3] = std::array::from_fn(|c| b.wi[c][l] * ri + b.wj[c][l] * rj);
-        let wxn = cross(&wsum, &to3(&n));
-        let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
-        let g = Geometry::<D> {
-            n: Vect::<D>::from(n),
-            r,
-            delta: radsum - r,
-            r_eff: ri * rj / radsum,
-            m_eff: b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]),
-            vn,
-            vtr: Vect::<D>::from(vtr),
-        };
-        let o = law::<D, C, R, Dm, N, UPDATE>(
-            p,
-            slots,
-            &g,
-            std::array::from_fn(|c| b.s[c][l]),
-            || pair_area(r, ri, rj),
-            dt,
-            kt_positive,
-        );
-        store::<D, PARTS>(&o, l, &mut b.s, &mut b.force, &mut b.cross, &mut b.parts);
     }
 }
 
@@ -357,56 +373,6 @@ pub fn eval_walls<const D: usize, C: Cohesion, R, Dm: Damping, N: NormalLaw>(
         parts,
     };
     pulp::Arch::new().dispatch(op);
-}
-
-/// The wall law, lane by lane, as [`lanes`].
-#[inline(always)]
-fn wall_lanes<
-    const D: usize,
-    C: Cohesion,
-    R,
-    Dm: Damping,
-    N: NormalLaw,
-    const UPDATE: bool,
-    const PARTS: bool,
->(
-    b: &mut WallBatch<D>,
-    p: &ContactParams,
-    slots: &Slots<C, R, Dm, N>,
-    dt: f64,
-) {
-    let m = b.len.min(LANES);
-    let kt_positive = p.kt > 0.0;
-    for l in 0..m {
-        // Geometry::wall.
-        let (r, radius) = (b.r[l], b.radius[l]);
-        let n: [f64; D] = std::array::from_fn(|c| b.n[c][l]);
-        let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
-        let vn = dot(&vr, &n);
-        let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
-        let wr: [f64; 3] = std::array::from_fn(|c| b.w[c][l] * radius);
-        let wxn = cross(&wr, &to3(&n));
-        let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
-        let g = Geometry::<D> {
-            n: Vect::<D>::from(n),
-            r,
-            delta: radius - r,
-            r_eff: b.r_eff[l],
-            m_eff: b.mass[l],
-            vn,
-            vtr: Vect::<D>::from(vtr),
-        };
-        let o = law::<D, C, R, Dm, N, UPDATE>(
-            p,
-            slots,
-            &g,
-            std::array::from_fn(|c| b.s[c][l]),
-            || wall_area(r, radius),
-            dt,
-            kt_positive,
-        );
-        store::<D, PARTS>(&o, l, &mut b.s, &mut b.force, &mut b.cross, &mut b.parts);
-    }
 }
 
 /// What the law gives one contact.
