@@ -6,8 +6,11 @@
 //! that comes first in the (cell-sorted) arrays ([`crate::neighbor::owner`]). So a particle
 //! receives its contacts in the order of its partners' index: first from the pairs owned by
 //! earlier particles, then from its own.
-//! - The particles are split into contiguous ranges, one per task, of about equal pair counts.
-//!   Each task adds the pairs its range owns, walking its range in blocks of [`BLOCK`]
+//! - The particles are split into contiguous ranges, one per task, of about equal cost: the
+//!   cuts start at equal pair counts and then follow the measured times of the tasks
+//!   ([`Balance`]), since a pair in contact, a particle and a wall contact cost different
+//!   amounts and their mix varies along the arrays (the bottom of a packing has the floor and
+//!   the most contacts, its top the free surface). Each task adds the pairs its range owns, walking its range in blocks of [`BLOCK`]
 //!   particles: the pairs the block owns, then the block's particles (walls, gravity, drag),
 //!   whose contacts are then all added, while their data are still in cache.
 //! - A pair whose partner lies beyond its owner's range is a *cross* pair. The cross pairs are
@@ -35,9 +38,10 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Splits `n` particles into `tasks` ranges of about equal pair counts. `owner` is the
-    /// owner of each pair (non-decreasing), `span` the largest index distance within a pair.
-    /// Reuses the plan's storage.
+    /// Splits `n` particles into `tasks` ranges, range t starting at the owner of pair
+    /// `cuts[t − 1] · np` (equal pair counts when `cuts` does not have `tasks − 1` entries).
+    /// `owner` is the owner of each pair (non-decreasing), `span` the largest index distance
+    /// within a pair. Reuses the plan's storage.
     pub fn build(
         &mut self,
         owner: impl Fn(usize) -> usize,
@@ -45,8 +49,16 @@ impl Plan {
         n: usize,
         tasks: usize,
         span: usize,
+        cuts: &[f64],
     ) {
         let tasks = tasks.max(1);
+        let cut = |t: usize| {
+            if cuts.len() + 1 == tasks {
+                ((cuts[t - 1] * np as f64) as usize).min(np.saturating_sub(1))
+            } else {
+                np * t / tasks
+            }
+        };
         let first_owned_by = |a: usize| partition_point(np, |k| owner(k) < a);
         self.parts.clear();
         self.pairs.clear();
@@ -56,7 +68,7 @@ impl Plan {
             let at = if np == 0 {
                 n * t / tasks
             } else {
-                owner(np * t / tasks)
+                owner(cut(t))
             };
             let at = at.clamp(*self.parts.last().unwrap_or(&0), n);
             self.parts.push(at);
@@ -100,6 +112,69 @@ fn partition_point(len: usize, pred: impl Fn(usize) -> bool) -> usize {
         }
     }
     lo
+}
+
+/// The cuts between the ranges, as fractions of the pair list, moved after each evaluation
+/// towards equal measured times.
+///
+/// With range t holding pairs `[k_t, k_{t+1})` and taking `s_t` seconds, the cost is taken
+/// as uniform within each range (`s_t / (k_{t+1} − k_t)` per pair); cut t is then moved
+/// half way to where that piecewise-linear cumulative cost reaches `t/T` of the total. The
+/// halving damps the noise of the timings (a machine shared with other work), and a range
+/// that got slower for a while (another process on its core) sheds pairs to the others. The
+/// split never changes a result ([`crate::schedule`]: any split gives the serial walk's bits),
+/// only which thread waits for which.
+#[derive(Clone, Debug, Default)]
+pub struct Balance {
+    /// Cut t (between ranges t and t + 1) as a fraction of the pairs; `tasks − 1` entries.
+    pub cuts: Vec<f64>,
+}
+
+impl Balance {
+    /// The cuts for `tasks` ranges: equal pair counts when the task count changed.
+    pub fn cuts(&mut self, tasks: usize) -> &[f64] {
+        let tasks = tasks.max(1);
+        if self.cuts.len() + 1 != tasks {
+            self.cuts = (1..tasks).map(|t| t as f64 / tasks as f64).collect();
+        }
+        &self.cuts
+    }
+
+    /// Moves the cuts after an evaluation of `plan` (over `np` pairs) whose range t took
+    /// `secs[t]` seconds.
+    pub fn update(&mut self, plan: &Plan, np: usize, secs: &[f64]) {
+        let tasks = plan.tasks();
+        let total: f64 = secs.iter().sum();
+        if tasks < 2 || np == 0 || secs.len() != tasks || self.cuts.len() + 1 != tasks {
+            return;
+        }
+        if !(total.is_finite() && total > 0.0) {
+            return;
+        }
+        // Walk the cumulative cost once: range r spans [k_r, k_{r+1}) and costs secs[r].
+        let (mut r, mut before) = (0, 0.0);
+        for t in 1..tasks {
+            let goal = total * t as f64 / tasks as f64;
+            while r + 1 < tasks && before + secs[r] < goal {
+                before += secs[r];
+                r += 1;
+            }
+            let (k0, k1) = (plan.pairs[r] as f64, plan.pairs[r + 1] as f64);
+            let within = if secs[r] > 0.0 {
+                ((goal - before) / secs[r]).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let target = (k0 + within * (k1 - k0)) / np as f64;
+            self.cuts[t - 1] += 0.5 * (target - self.cuts[t - 1]);
+        }
+        // Keep the cuts increasing and inside the list.
+        let mut lo = 0.0;
+        for c in &mut self.cuts {
+            *c = c.clamp(lo, 1.0);
+            lo = *c;
+        }
+    }
 }
 
 /// Storage indexed by pair or by particle that a task can be given a contiguous part of.
@@ -158,7 +233,7 @@ mod tests {
         }
         let own = |k: usize| pairs[k].0;
         let mut plan = Plan::default();
-        plan.build(own, pairs.len(), 10, 3, 2);
+        plan.build(own, pairs.len(), 10, 3, 2, &[]);
         assert_eq!(plan.tasks(), 3);
         assert_eq!(plan.parts[0], 0);
         assert_eq!(plan.parts[3], 10);
@@ -180,5 +255,43 @@ mod tests {
         }
         assert_eq!(plan.cross[2], pairs.len());
         assert_eq!(Plan::first_owned(own, 0, pairs.len(), 3), 6);
+    }
+
+    #[test]
+    fn the_balance_moves_the_cuts_to_equal_cost() {
+        // Cost: microseconds. Reference: 100 particles owning one pair each, the first 50
+        // pairs costing 3 and the rest 1 (a dense bottom, a loose top). The cumulative cost
+        // is 3k up to k = 50 (150 of the total 200): two equal ranges cut where 3k = 100,
+        // k = 100/3; three where 3k = 200/3 and 400/3, k = 200/9 and 400/9.
+        let n = 100;
+        let own = |k: usize| k;
+        let cost = |k: usize| if k < 50 { 3.0 } else { 1.0 };
+        for (tasks, want) in [
+            (2usize, vec![100.0 / 3.0]),
+            (3, vec![200.0 / 9.0, 400.0 / 9.0]),
+        ] {
+            let mut plan = Plan::default();
+            let mut bal = Balance::default();
+            plan.build(own, n, n, tasks, 1, bal.cuts(tasks));
+            assert_eq!(plan.parts[1], n / tasks, "equal pair counts first");
+            for _ in 0..30 {
+                let secs: Vec<f64> = (0..tasks)
+                    .map(|t| (plan.pairs[t]..plan.pairs[t + 1]).map(cost).sum())
+                    .collect();
+                bal.update(&plan, n, &secs);
+                plan.build(own, n, n, tasks, 1, bal.cuts(tasks));
+            }
+            for (t, w) in want.iter().enumerate() {
+                // Within one pair of the equal-cost cut (the cuts fall on whole particles).
+                let at = plan.parts[t + 1] as f64;
+                assert!(
+                    (at - w).abs() <= 1.0,
+                    "{tasks} tasks: cut {t} at {at}, want {w}"
+                );
+            }
+        }
+        // A changed task count starts again from equal pair counts.
+        let mut bal = Balance { cuts: vec![0.1] };
+        assert_eq!(bal.cuts(4), &[0.25, 0.5, 0.75]);
     }
 }

@@ -39,7 +39,7 @@ use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
 use crate::neighbor::{moved_beyond, owner, partner, NeighborList, SORT_CHECK_EVERY};
 use crate::particles::{Particles, INERTIA_FACTOR};
-use crate::schedule::{self, Plan, Split, BLOCK};
+use crate::schedule::{self, Balance, Plan, Split, BLOCK};
 use crate::vector::{assert_dim, Vect};
 use crate::walls::{Wall, WallAt, WallShape};
 use crate::{contact, DemError};
@@ -172,8 +172,13 @@ struct Scratch<const D: usize> {
     plan: Plan,
     /// Per task: the results of its cross pairs in contact, in list order.
     spills: Vec<Vec<Spill<D>>>,
-    /// Per task: its pairs in contact at this evaluation.
-    task_touching: Vec<usize>,
+    /// Per task: its pairs in contact at this evaluation, and the seconds its walk took (0
+    /// with one task: not timed).
+    task_out: Vec<(usize, f64)>,
+    /// The seconds of `task_out`, for the balance.
+    task_secs: Vec<f64>,
+    /// Where the ranges are cut, moved towards equal task times.
+    balance: Balance,
     /// Pairs in contact at the previous evaluation (it picks the pair pass's form).
     touching: f64,
     /// Which form the force pass takes.
@@ -595,11 +600,14 @@ impl<const D: usize> Simulation<D> {
                 ForceForm::Sparse => true,
                 ForceForm::Dense => false,
             };
-        s.plan.build(owner, np, n, tasks, span);
+        let cuts = s.balance.cuts(tasks);
+        s.plan.build(owner, np, n, tasks, span, cuts);
         let plan = &s.plan;
         let tasks = plan.tasks();
         s.spills.resize_with(tasks, Vec::new);
-        s.task_touching.resize(tasks, 0);
+        s.task_out.resize(tasks, (0, 0.0));
+        // Each task's walk is timed for the balance when there are several.
+        let timed = tasks > 1;
         let Particles {
             x,
             v,
@@ -925,7 +933,8 @@ impl<const D: usize> Simulation<D> {
         let walk_sparse = |task: usize,
                            mut pm: PairsMut<'_, D>,
                            mut po: PartsMut<'_, D>,
-                           touching: &mut usize| {
+                           out: &mut (usize, f64)| {
+            let clock = timed.then(std::time::Instant::now);
             let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
             let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
             let kc = plan.cross[task];
@@ -952,7 +961,7 @@ impl<const D: usize> Simulation<D> {
                 }
                 e = e2;
             }
-            *touching = count;
+            *out = (count, clock.map_or(0.0, |c| c.elapsed().as_secs_f64()));
         };
         // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
         // first flushes the batch, so that the sums keep the list order; the block's walls go
@@ -962,7 +971,8 @@ impl<const D: usize> Simulation<D> {
         let walk_dense = |task: usize,
                           pm: PairsMut<'_, D>,
                           mut po: PartsMut<'_, D>,
-                          touching: &mut usize| {
+                          out: &mut (usize, f64)| {
+            let clock = timed.then(std::time::Instant::now);
             let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
             let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
             let kc = plan.cross[task];
@@ -1076,7 +1086,7 @@ impl<const D: usize> Simulation<D> {
                 }
                 e = e2;
             }
-            *touching = count;
+            *out = (count, clock.map_or(0.0, |c| c.elapsed().as_secs_f64()));
         };
         let pairs = PairsMut {
             hist: &mut nl.hist,
@@ -1099,14 +1109,19 @@ impl<const D: usize> Simulation<D> {
             proll: &mut s.part_roll,
             stride,
         };
-        let counts = &mut s.task_touching;
+        let counts = &mut s.task_out;
         if sparse {
             schedule::for_ranges(plan, 0, tasks, pairs, parts, counts, &walk_sparse);
         } else {
             schedule::for_ranges(plan, 0, tasks, pairs, parts, counts, &walk_dense);
         }
         // The touching pairs, for the next evaluation's choice of form.
-        s.touching = s.task_touching.iter().sum::<usize>() as f64;
+        s.touching = s.task_out.iter().map(|o| o.0).sum::<usize>() as f64;
+        if timed {
+            s.task_secs.clear();
+            s.task_secs.extend(s.task_out.iter().map(|o| o.1));
+            s.balance.update(&s.plan, np, &s.task_secs);
+        }
         if update && budget {
             let part = fixed_sum(&s.part_power);
             self.work.normal_damping += part[0] * dt;
