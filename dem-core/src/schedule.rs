@@ -10,17 +10,18 @@
 //!   cuts start at equal pair counts and then follow the measured times of the tasks
 //!   ([`Balance`]), since a pair in contact, a particle and a wall contact cost different
 //!   amounts and their mix varies along the arrays (the bottom of a packing has the floor and
-//!   the most contacts, its top the free surface). Each task adds the pairs its range owns, walking its range in blocks of [`BLOCK`]
-//!   particles: the pairs the block owns, then the block's particles (walls, gravity, drag),
-//!   whose contacts are then all added, while their data are still in cache.
+//!   the most contacts, its top the free surface). Each task adds the pairs its range owns,
+//!   walking its range in blocks of [`BLOCK`] particles: the pairs the block owns, then the
+//!   block's particles (walls, gravity, drag), whose contacts are then all added, while their
+//!   data are still in cache.
 //! - A pair whose partner lies beyond its owner's range is a *cross* pair. The cross pairs are
 //!   computed first, in a phase of their own (they are owned by the last `span` particles of a
 //!   range, `span` being the largest index distance of a pair); their results are kept in list
 //!   order. Each task then starts its particles' sums with the cross pairs that reach into its
 //!   range, from earlier ranges in range order: these come first in list order too.
 //!
-//! So every particle's sum has the order of the serial walk, for any number of tasks: results
-//! are bit-identical for any thread count.
+//! So every particle's sum has the order of the serial walk, for any split (any number of
+//! tasks, any cuts): results are bit-identical for any thread count and any balance.
 
 /// Particles per block of a task's walk (its pairs, then its particles).
 pub const BLOCK: usize = 128;
@@ -39,9 +40,10 @@ pub struct Plan {
 
 impl Plan {
     /// Splits `n` particles into `tasks` ranges, range t starting at the owner of pair
-    /// `cuts[t − 1] · np` (equal pair counts when `cuts` does not have `tasks − 1` entries).
-    /// `owner` is the owner of each pair (non-decreasing), `span` the largest index distance
-    /// within a pair. Reuses the plan's storage.
+    /// ⌊`cuts[t − 1]` · np⌋ (at most np − 1; equal pair counts when `cuts` does not have
+    /// `tasks − 1` entries; equal particle counts when there are no pairs), and never before
+    /// range t − 1. `owner` is the owner of each pair (non-decreasing), `span` the largest
+    /// index distance within a pair. Reuses the plan's storage.
     pub fn build(
         &mut self,
         owner: impl Fn(usize) -> usize,
@@ -123,11 +125,15 @@ fn partition_point(len: usize, pred: impl Fn(usize) -> bool) -> usize {
 /// halving damps the noise of the timings (a machine shared with other work), and a range
 /// that got slower for a while (another process on its core) sheds pairs to the others. The
 /// split never changes a result ([`crate::schedule`]: any split gives the serial walk's bits),
-/// only which thread waits for which.
+/// only which thread waits for which. The cuts are positions in the pair list: particles
+/// that own no pair go with the range before them, so their own cost (walls, gravity) moves
+/// only with their neighbours'.
 #[derive(Clone, Debug, Default)]
 pub struct Balance {
     /// Cut t (between ranges t and t + 1) as a fraction of the pairs; `tasks − 1` entries.
     pub cuts: Vec<f64>,
+    /// The seconds of the last evaluation's tasks (reused storage).
+    secs: Vec<f64>,
 }
 
 impl Balance {
@@ -140,14 +146,18 @@ impl Balance {
         &self.cuts
     }
 
-    /// Moves the cuts after an evaluation of `plan` (over `np` pairs) whose range t took
-    /// `secs[t]` seconds.
-    pub fn update(&mut self, plan: &Plan, np: usize, secs: &[f64]) {
+    /// Moves the cuts after an evaluation of `plan` whose ranges took `secs` seconds, in
+    /// range order.
+    pub fn update(&mut self, plan: &Plan, secs: impl IntoIterator<Item = f64>) {
         let tasks = plan.tasks();
-        let total: f64 = secs.iter().sum();
+        let np = plan.pairs[tasks];
+        self.secs.clear();
+        self.secs.extend(secs);
+        let secs = &self.secs[..];
         if tasks < 2 || np == 0 || secs.len() != tasks || self.cuts.len() + 1 != tasks {
             return;
         }
+        let total: f64 = secs.iter().sum();
         if !(total.is_finite() && total > 0.0) {
             return;
         }
@@ -222,6 +232,7 @@ mod tests {
 
     #[test]
     fn ranges_split_the_pairs_by_owner_and_find_every_cross_pair() {
+        // Cost: microseconds. Reference: the plan's definition, checked pair by pair.
         // 10 particles, each owning pairs with its next two (span 2); 3 tasks.
         let mut pairs = Vec::new();
         for a in 0..10usize {
@@ -232,28 +243,48 @@ mod tests {
             }
         }
         let own = |k: usize| pairs[k].0;
-        let mut plan = Plan::default();
-        plan.build(own, pairs.len(), 10, 3, 2, &[]);
-        assert_eq!(plan.tasks(), 3);
-        assert_eq!(plan.parts[0], 0);
-        assert_eq!(plan.parts[3], 10);
-        for t in 0..plan.tasks() {
-            let (a0, a1) = (plan.parts[t], plan.parts[t + 1]);
-            assert!(a0 < a1, "no empty range here");
-            for k in plan.pairs[t]..plan.pairs[t + 1] {
-                // A range's pairs are exactly those it owns ...
-                assert!((a0..a1).contains(&pairs[k].0));
-                // ... and none before `cross` reaches beyond it.
-                if pairs[k].1 >= a1 {
-                    assert!(
-                        k >= plan.cross[t],
-                        "cross pair {k} before {}",
-                        plan.cross[t]
-                    );
+        // Equal pair counts (no cuts), then any cuts a balance could give, extreme ones too:
+        // empty ranges, equal cuts, out of [0, 1], NaN.
+        let nan = f64::NAN;
+        let cuts: [&[f64]; 8] = [
+            &[],
+            &[0.0, 0.0],
+            &[1.0, 1.0],
+            &[0.0, 1.0],
+            &[0.5, 0.5],
+            &[nan, 0.3],
+            &[-1.0, 2.0],
+            &[0.05, 0.06],
+        ];
+        for c in cuts {
+            let mut plan = Plan::default();
+            plan.build(own, pairs.len(), 10, 3, 2, c);
+            assert_eq!(plan.tasks(), 3);
+            assert_eq!(plan.parts[0], 0);
+            assert_eq!(plan.parts[3], 10);
+            assert_eq!(plan.pairs[3], pairs.len());
+            for t in 0..plan.tasks() {
+                let (a0, a1) = (plan.parts[t], plan.parts[t + 1]);
+                assert!(a0 <= a1, "{c:?}: ranges in order");
+                if c.is_empty() {
+                    assert!(a0 < a1, "no empty range with equal pair counts here");
+                }
+                assert!((plan.pairs[t]..=plan.pairs[t + 1]).contains(&plan.cross[t]));
+                for k in plan.pairs[t]..plan.pairs[t + 1] {
+                    // A range's pairs are exactly those it owns ...
+                    assert!((a0..a1).contains(&pairs[k].0), "{c:?}: pair {k}");
+                    // ... and none before `cross` reaches beyond it.
+                    if pairs[k].1 >= a1 {
+                        assert!(
+                            k >= plan.cross[t],
+                            "{c:?}: cross pair {k} before {}",
+                            plan.cross[t]
+                        );
+                    }
                 }
             }
+            assert_eq!(plan.cross[2], pairs.len());
         }
-        assert_eq!(plan.cross[2], pairs.len());
         assert_eq!(Plan::first_owned(own, 0, pairs.len(), 3), 6);
     }
 
@@ -278,7 +309,7 @@ mod tests {
                 let secs: Vec<f64> = (0..tasks)
                     .map(|t| (plan.pairs[t]..plan.pairs[t + 1]).map(cost).sum())
                     .collect();
-                bal.update(&plan, n, &secs);
+                bal.update(&plan, secs);
                 plan.build(own, n, n, tasks, 1, bal.cuts(tasks));
             }
             for (t, w) in want.iter().enumerate() {
@@ -291,7 +322,10 @@ mod tests {
             }
         }
         // A changed task count starts again from equal pair counts.
-        let mut bal = Balance { cuts: vec![0.1] };
+        let mut bal = Balance {
+            cuts: vec![0.1],
+            ..Default::default()
+        };
         assert_eq!(bal.cuts(4), &[0.25, 0.5, 0.75]);
     }
 }

@@ -175,8 +175,6 @@ struct Scratch<const D: usize> {
     /// Per task: its pairs in contact at this evaluation, and the seconds its walk took (0
     /// with one task: not timed).
     task_out: Vec<(usize, f64)>,
-    /// The seconds of `task_out`, for the balance.
-    task_secs: Vec<f64>,
     /// Where the ranges are cut, moved towards equal task times.
     balance: Balance,
     /// Pairs in contact at the previous evaluation (it picks the pair pass's form).
@@ -1118,9 +1116,7 @@ impl<const D: usize> Simulation<D> {
         // The touching pairs, for the next evaluation's choice of form.
         s.touching = s.task_out.iter().map(|o| o.0).sum::<usize>() as f64;
         if timed {
-            s.task_secs.clear();
-            s.task_secs.extend(s.task_out.iter().map(|o| o.1));
-            s.balance.update(&s.plan, np, &s.task_secs);
+            s.balance.update(&s.plan, s.task_out.iter().map(|o| o.1));
         }
         if update && budget {
             let part = fixed_sum(&s.part_power);
