@@ -119,6 +119,35 @@ fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// The contact geometry of one lane from its normal `n`, relative velocity `vr`, the
+/// rotation term `w` (Σ ω R over the contact's bodies, whose cross product with n takes the
+/// surface velocities off the slip), centre distance and overlap `(r, δ)`, R_eff and m_eff:
+/// the arithmetic of [`Geometry::pair`] and [`Geometry::wall`] after their distance test, in
+/// their order (so the same bits).
+#[inline(always)]
+fn slip_geometry<const D: usize>(
+    n: [f64; D],
+    vr: [f64; D],
+    w: [f64; 3],
+    (r, delta): (f64, f64),
+    r_eff: f64,
+    m_eff: f64,
+) -> Geometry<D> {
+    let vn = dot(&vr, &n);
+    let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
+    let wxn = cross(&w, &to3(&n));
+    let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
+    Geometry::<D> {
+        n: Vect::<D>::from(n),
+        r,
+        delta,
+        r_eff,
+        m_eff,
+        vn,
+        vtr: Vect::<D>::from(vtr),
+    }
+}
+
 /// Evaluates the law on the batch's `len` pairs: fills `force`, `cross`, the updated history
 /// `s`, and with `parts` (the energy budget tracked) the damping, tangential and cohesion
 /// parts (left as they were without it: nothing reads them then). `update` as in
@@ -177,20 +206,15 @@ impl<const D: usize> Lanes for Batch<D> {
             let r = b.rsq[l].sqrt();
             let n: [f64; D] = std::array::from_fn(|c| del[c] / r);
             let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
-            let vn = dot(&vr, &n);
-            let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
             let wsum: [f64; 3] = std::array::from_fn(|c| b.wi[c][l] * ri + b.wj[c][l] * rj);
-            let wxn = cross(&wsum, &to3(&n));
-            let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
-            let g = Geometry::<D> {
-                n: Vect::<D>::from(n),
-                r,
-                delta: radsum - r,
-                r_eff: ri * rj / radsum,
-                m_eff: b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]),
-                vn,
-                vtr: Vect::<D>::from(vtr),
-            };
+            let g = slip_geometry(
+                n,
+                vr,
+                wsum,
+                (r, radsum - r),
+                ri * rj / radsum,
+                b.mi[l] * b.mj[l] / (b.mi[l] + b.mj[l]),
+            );
             let o = law::<D, C, R, Dm, N, UPDATE>(
                 p,
                 slots,
@@ -222,20 +246,8 @@ impl<const D: usize> Lanes for WallBatch<D> {
             let (r, radius) = (b.r[l], b.radius[l]);
             let n: [f64; D] = std::array::from_fn(|c| b.n[c][l]);
             let vr: [f64; D] = std::array::from_fn(|c| b.vr[c][l]);
-            let vn = dot(&vr, &n);
-            let vt: [f64; D] = std::array::from_fn(|c| vr[c] - n[c] * vn);
             let wr: [f64; 3] = std::array::from_fn(|c| b.w[c][l] * radius);
-            let wxn = cross(&wr, &to3(&n));
-            let vtr: [f64; D] = std::array::from_fn(|c| vt[c] - wxn[c]);
-            let g = Geometry::<D> {
-                n: Vect::<D>::from(n),
-                r,
-                delta: radius - r,
-                r_eff: b.r_eff[l],
-                m_eff: b.mass[l],
-                vn,
-                vtr: Vect::<D>::from(vtr),
-            };
+            let g = slip_geometry(n, vr, wr, (r, radius - r), b.r_eff[l], b.mass[l]);
             let o = law::<D, C, R, Dm, N, UPDATE>(
                 p,
                 slots,
