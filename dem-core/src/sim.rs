@@ -50,15 +50,6 @@ use serde::{Deserialize, Serialize};
 /// Minimum number of items a rayon task handles (keeps the task overhead small).
 const MIN_LEN: usize = 512;
 
-/// The fraction of listed pairs in contact (at the previous evaluation) from which the force
-/// pass takes its dense-contact form: the touching pairs chosen without a branch into batches
-/// for the batched pair kernel ([`contact::batch`]), instead of a branch on each pair's test
-/// and the scalar kernel. Both forms give the same bits; only their speed differs. Measured
-/// (with the gather this pass had before, on a quiet 2-core Xeon, a probe of the paper
-/// column's first 400 steps, 57 % of the pairs in contact): the dense form 11–15 % faster;
-/// with a third in contact (a lattice packing) the sparse form was faster.
-pub const DENSE: f64 = 0.45;
-
 /// Numerical and physical settings of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig<const D: usize> {
@@ -172,13 +163,10 @@ struct Scratch<const D: usize> {
     plan: Plan,
     /// Per task: the results of its cross pairs in contact, in list order.
     spills: Vec<Vec<Spill<D>>>,
-    /// Per task: its pairs in contact at this evaluation, and the seconds its walk took (0
-    /// with one task: not timed).
-    task_out: Vec<(usize, f64)>,
+    /// Per task: the seconds its walk took (0 with one task: not timed).
+    task_out: Vec<f64>,
     /// Where the ranges are cut, moved towards equal task times.
     balance: Balance,
-    /// Pairs in contact at the previous evaluation (it picks the pair pass's form).
-    touching: f64,
     /// Which form the force pass takes.
     form: ForceForm,
     /// The walls at this evaluation's time (reused storage).
@@ -187,16 +175,29 @@ struct Scratch<const D: usize> {
 
 /// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
 /// their speed differs.
+///
+/// The dense form is the default at any fraction of listed pairs in contact. Measured on the
+/// 2-core Xeon this project benches on (the same bits each time; rates in particle-steps per
+/// second, 1 thread unless stated; throwaway probes, shared machine):
+/// - the paper column collapsing, 12 % of listed pairs in contact: dense 6.9–7.1e6, sparse
+///   4.8–5.7e6; on 2 threads 1.03e7 against 7.1e6;
+/// - the same at 24 % in contact (2 threads): dense 8.3–10.2e6, sparse 5.6–7.5e6;
+/// - the 15k packing falling before it settles, none in contact: dense 2.3–2.5e7, sparse
+///   1.9–2.1e7;
+/// - the 2D Figure 3 lattice, 0.3 % in contact: 642 instructions per particle-step dense
+///   against 787 sparse (cachegrind), and at 38 % in contact 1.08e7 against 8.0e6.
+///
+/// The sparse form was once taken below 45 % in contact; the dense form has since had its
+/// walls batched and its gather tightened, and is now the faster at every fraction measured.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ForceForm {
-    /// Dense when at least [`DENSE`] of the listed pairs touched at the previous evaluation.
+    /// The dense form whenever the scene has no rolling model (a rolling model always runs
+    /// sparse): the touching pairs chosen without a branch into batches for the batched pair
+    /// kernel ([`contact::batch`]), each block's wall contacts batched wall by wall.
     #[default]
-    Auto,
-    /// Always the sparse form: the scalar pair kernel, each pair's test and law in turn.
-    Sparse,
-    /// The dense form whenever the scene has no rolling model (which always runs sparse): the
-    /// batched pair kernel.
     Dense,
+    /// Always the sparse form: a branch on each pair's test, and the scalar kernel.
+    Sparse,
 }
 
 /// A DEM simulation in D dimensions.
@@ -314,9 +315,8 @@ impl<const D: usize> Simulation<D> {
         self.dispatch(RunSteps(n))
     }
 
-    /// Fixes the form of the force pass instead of choosing it by the fraction of pairs in
-    /// contact ([`ForceForm::Auto`], the default). For tests and benchmarks: the forms give the
-    /// same bits. Not saved with the state.
+    /// Sets the form of the force pass ([`ForceForm::Dense`] by default). For tests and
+    /// benchmarks: the forms give the same bits. Not saved with the state.
     pub fn set_force_form(&mut self, form: ForceForm) {
         self.scratch.form = form;
     }
@@ -590,20 +590,15 @@ impl<const D: usize> Simulation<D> {
         let nl = &mut self.neighbors;
         let (pi, pj) = (&nl.pi, &nl.pj);
         let owner = |k: usize| owner(pi, pj, k);
-        // Sparse contact (see DENSE), and always with a rolling model: the scalar pair kernel.
-        // Dense: the batched kernel. The same bits either way.
-        let sparse = R::ACTIVE
-            || match s.form {
-                ForceForm::Auto => s.touching < DENSE * np as f64,
-                ForceForm::Sparse => true,
-                ForceForm::Dense => false,
-            };
+        // The batched kernel (ForceForm::Dense), or the scalar one (Sparse, and always with a
+        // rolling model). The same bits either way.
+        let sparse = R::ACTIVE || s.form == ForceForm::Sparse;
         let cuts = s.balance.cuts(tasks);
         s.plan.build(owner, np, n, tasks, span, cuts);
         let plan = &s.plan;
         let tasks = plan.tasks();
         s.spills.resize_with(tasks, Vec::new);
-        s.task_out.resize(tasks, (0, 0.0));
+        s.task_out.resize(tasks, 0.0);
         // Each task's walk is timed for the balance when there are several.
         let timed = tasks > 1;
         let Particles {
@@ -928,39 +923,35 @@ impl<const D: usize> Simulation<D> {
         // Phase 2, the sparse form: each range walks its particles block by block: the pairs
         // the block owns (the scalar kernel), then the block's particles, whose contacts are
         // then all added.
-        let walk_sparse = |task: usize,
-                           mut pm: PairsMut<'_, D>,
-                           mut po: PartsMut<'_, D>,
-                           out: &mut (usize, f64)| {
-            let clock = timed.then(std::time::Instant::now);
-            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
-            let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-            let kc = plan.cross[task];
-            let mine = &spills[task][..];
-            start(task, &mut po);
-            let (mut e, mut k, mut c) = (a0, k0, 0);
-            let mut count = mine.len();
-            while e < a1 {
-                let e2 = (e + BLOCK).min(a1);
-                let k2 = Plan::first_owned(owner, k, k1, e2);
-                for kk in k..k2 {
-                    // No cross pair before kc.
-                    if kk >= kc && partner(pi, pj, kk) >= a1 {
-                        cross_owner(kk, mine, &mut c, &mut po, a0);
-                    } else if let Some(r) = law_at(&mut pm, kk - k0, kk, po.vel(a0)) {
-                        count += 1;
-                        add_res::<D, R, C>(&mut po, pi[kk] as usize - a0, true, &r, budget);
-                        add_res::<D, R, C>(&mut po, pj[kk] as usize - a0, false, &r, budget);
+        let walk_sparse =
+            |task: usize, mut pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
+                let clock = timed.then(std::time::Instant::now);
+                let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+                let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
+                let kc = plan.cross[task];
+                let mine = &spills[task][..];
+                start(task, &mut po);
+                let (mut e, mut k, mut c) = (a0, k0, 0);
+                while e < a1 {
+                    let e2 = (e + BLOCK).min(a1);
+                    let k2 = Plan::first_owned(owner, k, k1, e2);
+                    for kk in k..k2 {
+                        // No cross pair before kc.
+                        if kk >= kc && partner(pi, pj, kk) >= a1 {
+                            cross_owner(kk, mine, &mut c, &mut po, a0);
+                        } else if let Some(r) = law_at(&mut pm, kk - k0, kk, po.vel(a0)) {
+                            add_res::<D, R, C>(&mut po, pi[kk] as usize - a0, true, &r, budget);
+                            add_res::<D, R, C>(&mut po, pj[kk] as usize - a0, false, &r, budget);
+                        }
                     }
+                    k = k2;
+                    for a in e..e2 {
+                        part_kernel(a, &mut po, a - a0, false);
+                    }
+                    e = e2;
                 }
-                k = k2;
-                for a in e..e2 {
-                    part_kernel(a, &mut po, a - a0, false);
-                }
-                e = e2;
-            }
-            *out = (count, clock.map_or(0.0, |c| c.elapsed().as_secs_f64()));
-        };
+                *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
+            };
         // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
         // first flushes the batch, so that the sums keep the list order; the block's walls go
         // through `walls_block` (batched) instead of `wall_sum` (scalar). The block loop is
@@ -969,7 +960,7 @@ impl<const D: usize> Simulation<D> {
         let walk_dense = |task: usize,
                           pm: PairsMut<'_, D>,
                           mut po: PartsMut<'_, D>,
-                          out: &mut (usize, f64)| {
+                          out: &mut f64| {
             let clock = timed.then(std::time::Instant::now);
             let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
             let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
@@ -1029,7 +1020,6 @@ impl<const D: usize> Simulation<D> {
             let mut bt = Batch::<D>::default();
             let mut wb = WallBatch::<D>::default();
             let (mut e, mut k, mut c) = (a0, k0, 0);
-            let mut count = mine.len();
             while e < a1 {
                 let e2 = (e + BLOCK).min(a1);
                 let k2 = Plan::first_owned(owner, k, k1, e2);
@@ -1065,7 +1055,6 @@ impl<const D: usize> Simulation<D> {
                     }
                     (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
                     bt.len += usize::from(hit);
-                    count += usize::from(hit);
                     // A pair that left contact resets its history to +0 (rare: only when
                     // it is not +0 already, as `reset_history`).
                     let set = h.iter().fold(0u64, |acc, c| acc | c.to_bits());
@@ -1084,7 +1073,7 @@ impl<const D: usize> Simulation<D> {
                 }
                 e = e2;
             }
-            *out = (count, clock.map_or(0.0, |c| c.elapsed().as_secs_f64()));
+            *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
         };
         let pairs = PairsMut {
             hist: &mut nl.hist,
@@ -1107,16 +1096,14 @@ impl<const D: usize> Simulation<D> {
             proll: &mut s.part_roll,
             stride,
         };
-        let counts = &mut s.task_out;
+        let times = &mut s.task_out;
         if sparse {
-            schedule::for_ranges(plan, 0, tasks, pairs, parts, counts, &walk_sparse);
+            schedule::for_ranges(plan, 0, tasks, pairs, parts, times, &walk_sparse);
         } else {
-            schedule::for_ranges(plan, 0, tasks, pairs, parts, counts, &walk_dense);
+            schedule::for_ranges(plan, 0, tasks, pairs, parts, times, &walk_dense);
         }
-        // The touching pairs, for the next evaluation's choice of form.
-        s.touching = s.task_out.iter().map(|o| o.0).sum::<usize>() as f64;
         if timed {
-            s.balance.update(&s.plan, s.task_out.iter().map(|o| o.1));
+            s.balance.update(&s.plan, s.task_out.iter().copied());
         }
         if update && budget {
             let part = fixed_sum(&s.part_power);

@@ -221,9 +221,10 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
         })
     };
     let (sparse, work, fraction) = run_form(1, ForceForm::Sparse);
-    // The dense form is the one Auto takes from DENSE (45 %) of listed pairs in contact.
+    // Most listed pairs in contact, so that the batches fill and flush around the cross pairs
+    // (the lattice compressed as above keeps 85 % of them touching).
     assert!(
-        fraction > dem_core::sim::DENSE,
+        fraction > 0.5,
         "the pile must be dense (in contact: {fraction})"
     );
     assert!(
