@@ -177,18 +177,24 @@ struct Scratch<const D: usize> {
 /// their speed differs.
 ///
 /// The dense form is the default at any fraction of listed pairs in contact. Measured on the
-/// 2-core Xeon this project benches on (the same bits each time; rates in particle-steps per
+/// 2-core AMD EPYC VM this project benches on (the same bits each time; rates in particle-steps per
 /// second, 1 thread unless stated; throwaway probes, shared machine):
-/// - the paper column collapsing, 12 % of listed pairs in contact: dense 6.9–7.1e6, sparse
+/// - the paper column collapsing (the `e-column-paper` start), after 2000 steps, 12 % of
+///   listed pairs in contact, over the next 1000–1500: dense 6.9–7.1e6, sparse
 ///   4.8–5.7e6; on 2 threads 1.03e7 against 7.1e6;
-/// - the same at 24 % in contact (2 threads): dense 8.3–10.2e6, sparse 5.6–7.5e6;
+/// - the same after 8000 steps, 24 % in contact (2 threads): dense 8.3–10.2e6, sparse 5.6–7.5e6;
 /// - the 15k packing falling before it settles, none in contact: dense 2.3–2.5e7, sparse
 ///   1.9–2.1e7;
-/// - the 2D Figure 3 lattice, 0.3 % in contact: 642 instructions per particle-step dense
-///   against 787 sparse (cachegrind), and at 38 % in contact 1.08e7 against 8.0e6.
+/// - the 2D Figure 3 block at paper resolution (`bench-fig3-paper`, from its lattice), 0.3 % in
+///   contact after 500 steps: 642 instructions per particle-step dense against 787 sparse
+///   (cachegrind; not timed, the timings spread too widely), and after 5000 steps, 38 % in
+///   contact: 1.08e7 against 8.0e6 over the next 1000 steps.
 ///
-/// The sparse form was once taken below 45 % in contact; the dense form has since had its
-/// walls batched and its gather tightened, and is now the faster at every fraction measured.
+/// The sparse form was once taken below 45 % in contact (above it the dense form was measured
+/// the faster when it was first written); the dense form has since had its walls batched and
+/// its gather tightened, and is now the faster at each fraction timed (0, 12, 24 and 38 %) and
+/// runs fewer instructions at 0.3 %. The same bits by construction, checked by
+/// `tests/determinism.rs` (a whole force pass) and the kernel tests of [`contact::batch`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ForceForm {
     /// The dense form whenever the scene has no rolling model (a rolling model always runs

@@ -146,15 +146,15 @@ fn pair_order_changes_no_bit() {
     });
 }
 
-/// The dense-contact form of the force pass (most listed pairs in contact: the batched pair
-/// kernel, its flushes around the cross pairs) must give the same bits as the sparse form (the
-/// scalar kernel), on any thread count. The pile's lattice is compressed by inflating every
-/// radius 30 %, so that most listed pairs touch throughout; each run is forced into one form
+/// The dense form of the force pass (the batched pair kernel, its flushes around the cross
+/// pairs) must give the same bits as the sparse form (the scalar kernel, which every rolling
+/// scene runs), each on any thread count. The pile's lattice is compressed by inflating every
+/// radius 30 %, so that most listed pairs touch throughout and the batches fill; each run is forced into one form
 /// (`Simulation::set_force_form`), with the energy budget tracked (its force parts are added to
 /// the particles too) and the floor rising at 1 cm/s (so that the batched wall law of the dense
 /// form sees a moving wall and books its work). Compared: x, v, ω, F, torque and the pair
 /// histories of every sphere, and the booked works.
-/// Cost: 7 runs × 50 steps of 10⁴ spheres, about 3 s.
+/// Cost: 10 runs × 50 steps of 10⁴ spheres, about 4 s.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
     use dem_core::ForceForm;
@@ -222,7 +222,8 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
     };
     let (sparse, work, fraction) = run_form(1, ForceForm::Sparse);
     // Most listed pairs in contact, so that the batches fill and flush around the cross pairs
-    // (the lattice compressed as above keeps 85 % of them touching).
+    // (the lattice compressed as above keeps 85 % of them touching after the 50 steps,
+    // measured at dff5fa4).
     assert!(
         fraction > 0.5,
         "the pile must be dense (in contact: {fraction})"
@@ -240,6 +241,12 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
         );
         assert_eq!(w, work, "the dense form's works on {t} threads");
     }
-    let (s2, w2, _) = run_form(2, ForceForm::Sparse);
-    assert!(s2 == sparse && w2 == work, "the sparse form on 2 threads");
+    // The sparse form on several threads (the other tests of this file run the dense form).
+    for t in [2, 3, 7, 64] {
+        let (s, w, _) = run_form(t, ForceForm::Sparse);
+        assert!(
+            s == sparse && w == work,
+            "the sparse form on {t} threads differs from 1 thread"
+        );
+    }
 }
