@@ -38,6 +38,21 @@ pub struct Plan {
     pub cross: Vec<usize>,
 }
 
+/// One range of a [`Plan`], as its task walks it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Range {
+    /// Its particles `a0..a1`.
+    pub a0: usize,
+    /// End of its particles.
+    pub a1: usize,
+    /// The pairs it owns, `k0..k1`.
+    pub k0: usize,
+    /// End of its pairs.
+    pub k1: usize,
+    /// Its first pair that may be a cross pair (`Plan::cross`).
+    pub kc: usize,
+}
+
 impl Plan {
     /// Splits `n` particles into `tasks` ranges, range t starting at the owner of pair
     /// ⌊`cuts[t − 1]` · np⌋ (at most np − 1; equal pair counts when `cuts` does not have
@@ -94,6 +109,18 @@ impl Plan {
     /// Number of ranges.
     pub fn tasks(&self) -> usize {
         self.parts.len() - 1
+    }
+
+    /// Range `t`'s bounds.
+    #[inline(always)]
+    pub fn range(&self, t: usize) -> Range {
+        Range {
+            a0: self.parts[t],
+            a1: self.parts[t + 1],
+            k0: self.pairs[t],
+            k1: self.pairs[t + 1],
+            kc: self.cross[t],
+        }
     }
 
     /// The first pair at or after `k0` (and before `k1`) whose owner is `a` or later.

@@ -39,7 +39,7 @@ use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
 use crate::neighbor::{moved_beyond, owner, partner, NeighborList, SORT_CHECK_EVERY};
 use crate::particles::{Particles, INERTIA_FACTOR};
-use crate::schedule::{self, Balance, Plan, Split, BLOCK};
+use crate::schedule::{self, Balance, Plan, Range, Split, BLOCK};
 use crate::vector::{assert_dim, Vect};
 use crate::walls::{Wall, WallAt, WallShape};
 use crate::{contact, DemError};
@@ -694,8 +694,8 @@ impl<const D: usize> Simulation<D> {
         };
         let cross_phase = |task: usize, mut pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
             out.clear();
-            let (k0, k1, a1) = (plan.pairs[task], plan.pairs[task + 1], plan.parts[task + 1]);
-            for kk in plan.cross[task]..k1 {
+            let Range { a1, k0, k1, kc, .. } = plan.range(task);
+            for kk in kc..k1 {
                 if partner(pi, pj, kk) < a1 {
                     continue;
                 }
@@ -713,7 +713,7 @@ impl<const D: usize> Simulation<D> {
         // A range's sums start at zero, then take the cross pairs of earlier ranges that reach
         // into it (in range order, each in list order: their order in the serial walk).
         let start = |task: usize, po: &mut PartsMut<'_, D>| {
-            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
+            let Range { a0, a1, .. } = plan.range(task);
             po.f.fill(Vect::<D>::zeros());
             po.torque.fill(Vector3::zeros());
             po.parts.fill(PairParts::ZERO);
@@ -932,9 +932,7 @@ impl<const D: usize> Simulation<D> {
         let walk_sparse =
             |task: usize, mut pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
                 let clock = timed.then(std::time::Instant::now);
-                let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
-                let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-                let kc = plan.cross[task];
+                let Range { a0, a1, k0, k1, kc } = plan.range(task);
                 let mine = &spills[task][..];
                 start(task, &mut po);
                 let (mut e, mut k, mut c) = (a0, k0, 0);
@@ -968,9 +966,7 @@ impl<const D: usize> Simulation<D> {
                           mut po: PartsMut<'_, D>,
                           out: &mut f64| {
             let clock = timed.then(std::time::Instant::now);
-            let (a0, a1) = (plan.parts[task], plan.parts[task + 1]);
-            let (k0, k1) = (plan.pairs[task], plan.pairs[task + 1]);
-            let kc = plan.cross[task];
+            let Range { a0, a1, k0, k1, kc } = plan.range(task);
             let mine = &spills[task][..];
             start(task, &mut po);
             let hist = pm.hist;
