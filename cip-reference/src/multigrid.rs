@@ -19,13 +19,61 @@
 //! positive definite preconditioner; the coarsest level (≤ 64 cells or no longer
 //! coarsenable) is solved by dense Cholesky. The coarse correction is scaled by 1.5 (piecewise
 //! constant interpolation under-corrects smooth errors by about half; any factor in (0, 2)
-//! keeps the cycle SPD). Rows are done in parallel; a colour pass writes a second array and
-//! reads only the values from before the pass, so any thread count gives the same bits.
+//! keeps the cycle SPD).
+//!
+//! **Layout.** The cycle's vectors and a copy of each level's operator are stored split by
+//! colour (`Colour`): the red cells of a row side by side, then the black ones, so a colour
+//! pass streams through its own coefficients (west, east, south, north, diagonal) and writes
+//! its x in place, reading only the other colour's x; the interior of each row is a loop
+//! without branches that the compiler vectorises, the ends of each row (walls, the periodic
+//! wrap) and the first and last rows take the general form. Rows are done in parallel and no
+//! cell reads a value its pass writes, so any thread count gives the same bits, and the same
+//! bits as the plain natural-layout cycle (a test keeps them equal). The first pass starts
+//! from x = 0 without zeroing it (red = b / d). Measured on the 500 × 200 two-phase level,
+//! one V-cycle: 2.53 ms on 1 thread, 1.23 ms on 2 in the natural layout with a copy per
+//! pass; 1.33–1.41 ms and 0.96 ms split by colour (AMD EPYC VM, 2 cores, shared). Storing
+//! 1/d to multiply instead of divide was not measurably faster and was not kept.
 //!
 //! Measured: 13–16 CG iterations to 1e-10 on a 1 : 1667 density jump from 64 × 32 to
-//! 256 × 128 cells; ~21 per step on the 500 × 200 collapse (MIC(0)-CG needed ~250).
+//! 256 × 128 cells; ~21 per step on the 500 × 200 collapse (MIC(0)-CG needed ~250). One
+//! smoothing sweep instead of two: 24 and 30 instead of 21 and 27 pressure and viscous
+//! iterations per step on that collapse, and no faster.
 
 use rayon::prelude::*;
+
+/// The cells of one colour c = (i + j) % 2 of a level, row by row with the stride
+/// w = ⌈nx / 2⌉: cell (i, j) of colour c is entry i / 2 + w j (a row holds ⌈(nx − i₀) / 2⌉ of
+/// them, i₀ = (c + j) % 2 the row's first i of that colour). A colour pass then streams
+/// through its own arrays and writes them in place, reading only the other colour's x.
+#[derive(Debug, Clone, Default)]
+struct Colour {
+    /// Coefficient of the west face (x-face i), of the east face (x-face i + 1), of the
+    /// south face (y-face j) and of the north face (y-face j + 1) of each cell.
+    kw: Vec<f64>,
+    ke: Vec<f64>,
+    ks: Vec<f64>,
+    kn: Vec<f64>,
+    d: Vec<f64>,
+    x: Vec<f64>,
+    b: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl Colour {
+    fn new(n: usize) -> Self {
+        let z = || vec![0.0; n];
+        Self {
+            kw: z(),
+            ke: z(),
+            ks: z(),
+            kn: z(),
+            d: z(),
+            x: z(),
+            b: z(),
+            r: z(),
+        }
+    }
+}
 
 /// One level: coefficients, diagonal and vectors.
 #[derive(Debug, Clone, Default)]
@@ -45,14 +93,78 @@ pub struct Level {
     /// Extra diagonal of each cell (a pin, a mass term), nx × ny.
     pub extra: Vec<f64>,
     diag: Vec<f64>,
-    x: Vec<f64>,
-    b: Vec<f64>,
-    r: Vec<f64>,
+    /// Row stride of the colour arrays, ⌈nx / 2⌉.
+    w: usize,
+    /// The cycle's vectors and a copy of the operator, split by colour (red = 0, black = 1).
+    col: [Colour; 2],
+}
+
+/// The neighbours of the cells of one row and colour, for the cells that need the general
+/// form: the first and last of a row (walls, the periodic wrap) and every cell of the first
+/// and last rows (no neighbour below or above).
+struct Edge<'a> {
+    nx: usize,
+    ny: usize,
+    w: usize,
+    j: usize,
+    c: usize,
+    i0: usize,
+    /// The periodic wrap face's coefficient, 0 without wrap.
+    wrap: f64,
+    /// kx of row j, ky of row j (south faces) and of row j + 1 (north faces).
+    kx: &'a [f64],
+    kb: &'a [f64],
+    ka: &'a [f64],
+    /// The other colour's x, whole.
+    other: &'a [f64],
+}
+
+impl Edge<'_> {
+    /// Σ k x_nb of the row's cell h of this colour; `own` is the row of this colour's x
+    /// (read only across a periodic wrap with odd nx, where the two ends share a colour).
+    /// The sum in a fixed order (west, east, south, north), as the interior loops do.
+    #[inline]
+    fn sum(&self, own: &[f64], h: usize) -> f64 {
+        let (nx, w, j, c) = (self.nx, self.w, self.j, self.c);
+        let i = 2 * h + self.i0;
+        let x = |ii: usize| {
+            if (ii + j) % 2 == c {
+                own[ii / 2]
+            } else {
+                self.other[ii / 2 + w * j]
+            }
+        };
+        let mut s = if i > 0 {
+            self.kx[i] * x(i - 1)
+        } else {
+            self.wrap * x(nx - 1)
+        };
+        s += if i + 1 < nx {
+            self.kx[i + 1] * x(i + 1)
+        } else {
+            self.wrap * x(0)
+        };
+        if j > 0 {
+            s += self.kb[i] * self.other[i / 2 + w * (j - 1)];
+        }
+        if j + 1 < self.ny {
+            s += self.ka[i] * self.other[i / 2 + w * (j + 1)];
+        }
+        s
+    }
+}
+
+/// Number of cells of colour c in row j of an nx-wide level.
+#[inline]
+fn row_len(nx: usize, c: usize, j: usize) -> usize {
+    let i0 = (c + j) % 2;
+    (nx + 1 - i0.min(nx + 1)) / 2
 }
 
 impl Level {
     fn new(nx: usize, ny: usize, periodic: bool) -> Self {
         let n = nx * ny;
+        let w = nx.div_ceil(2);
         Self {
             nx,
             ny,
@@ -61,9 +173,8 @@ impl Level {
             ky: vec![0.0; nx * (ny + 1)],
             extra: vec![0.0; n],
             diag: vec![0.0; n],
-            x: vec![0.0; n],
-            b: vec![0.0; n],
-            r: vec![0.0; n],
+            w,
+            col: [Colour::new(w * ny), Colour::new(w * ny)],
         }
     }
 
@@ -73,7 +184,7 @@ impl Level {
     }
 
     /// Copies the operator (coefficients and diagonal) of `other` into `self`, reusing the
-    /// storage.
+    /// storage; enough for [`Level::apply`], not for a cycle.
     pub fn copy_operator_from(&mut self, other: &Level) {
         fn copy(dst: &mut Vec<f64>, src: &[f64]) {
             dst.clear();
@@ -106,10 +217,31 @@ impl Level {
                 self.diag[i + nx * j] = d + self.extra[i + nx * j];
             }
         }
+        self.pack();
+    }
+
+    /// Copies the face coefficients and the diagonal into the colour arrays.
+    fn pack(&mut self) {
+        let (nx, ny, w) = (self.nx, self.ny, self.w);
+        for c in 0..2 {
+            let col = &mut self.col[c];
+            for j in 0..ny {
+                let i0 = (c + j) % 2;
+                for h in 0..row_len(nx, c, j) {
+                    let i = 2 * h + i0;
+                    let k = h + w * j;
+                    col.kw[k] = self.kx[i + (nx + 1) * j];
+                    col.ke[k] = self.kx[i + 1 + (nx + 1) * j];
+                    col.ks[k] = self.ky[i + nx * j];
+                    col.kn[k] = self.ky[i + nx * (j + 1)];
+                    col.d[k] = self.diag[i + nx * j];
+                }
+            }
+        }
     }
 
     /// Calls `f(i, Σ k x_nb)` for the cells i = start, start + step, … of row j (the
-    /// off-diagonal part of A x with its sign flipped).
+    /// off-diagonal part of A x with its sign flipped), x in the natural layout.
     #[inline]
     fn row(&self, x: &[f64], j: usize, start: usize, step: usize, mut f: impl FnMut(usize, f64)) {
         let (nx, ny) = (self.nx, self.ny);
@@ -146,59 +278,346 @@ impl Level {
         }
     }
 
-    /// y = A x, rows in parallel.
+    /// y = A x in the natural layout (cell (i, j) at i + nx j), rows in parallel: the edge
+    /// rows and the ends of each row by the general [`Level::row`], the rest by a loop
+    /// without branches, the same sum in the same order.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        let nx = self.nx;
+        let (nx, ny) = (self.nx, self.ny);
         y.par_chunks_mut(nx)
             .enumerate()
             .with_min_len(crate::grid::min_rows(nx))
             .for_each(|(j, out)| {
                 let (d, xr) = (&self.diag[nx * j..nx * (j + 1)], &x[nx * j..nx * (j + 1)]);
-                self.row(x, j, 0, 1, |i, s| out[i] = d[i] * xr[i] - s);
+                if j == 0 || j + 1 == ny || nx < 3 {
+                    self.row(x, j, 0, 1, |i, s| out[i] = d[i] * xr[i] - s);
+                    return;
+                }
+                self.row(x, j, 0, nx - 1, |i, s| out[i] = d[i] * xr[i] - s);
+                let n = nx - 2;
+                let kw = &self.kx[(nx + 1) * j + 1..][..n];
+                let ke = &self.kx[(nx + 1) * j + 2..][..n];
+                let ks = &self.ky[nx * j + 1..][..n];
+                let kn = &self.ky[nx * (j + 1) + 1..][..n];
+                let xw = &xr[..n];
+                let xe = &xr[2..][..n];
+                let xc = &xr[1..][..n];
+                let xs = &x[nx * (j - 1) + 1..][..n];
+                let xn = &x[nx * (j + 1) + 1..][..n];
+                let d = &d[1..][..n];
+                let out = &mut out[1..][..n];
+                for k in 0..n {
+                    let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
+                    out[k] = d[k] * xc[k] - s;
+                }
             });
     }
 
-    /// One Gauss-Seidel pass over the cells of `colour` ((i + j) % 2): they are updated from
-    /// the current values (of the other colour: no two cells of one colour are neighbours,
-    /// except across a periodic wrap with odd nx, where the pair is updated Jacobi-wise), the
-    /// other cells are copied. Each colour pass is A-self-adjoint, so (red, black) before and
-    /// (black, red) after make a symmetric cycle. Rows in parallel into a second array.
-    fn sweep(&mut self, colour: usize) {
-        let nx = self.nx;
-        let mut y = std::mem::take(&mut self.r);
-        {
-            let me = &*self;
-            y.par_chunks_mut(nx)
-                .enumerate()
-                .with_min_len(crate::grid::min_rows(nx))
-                .for_each(|(j, out)| {
-                    let r = nx * j..nx * (j + 1);
-                    out.copy_from_slice(&me.x[r.clone()]);
-                    let (b, d) = (&me.b[r.clone()], &me.diag[r]);
-                    me.row(&me.x, j, (colour + j) % 2, 2, |i, s| {
-                        out[i] = (b[i] + s) / d[i]
-                    });
-                });
-        }
-        self.r = std::mem::replace(&mut self.x, y);
+    /// Scatters the natural-layout `r` into the colour arrays' b: row j's cells alternate
+    /// between colour j % 2 (even i) and the other (odd i).
+    fn scatter_b(&mut self, r: &[f64]) {
+        let (nx, w) = (self.nx, self.w);
+        let [c0, c1] = &mut self.col;
+        c0.b.par_chunks_mut(w)
+            .zip(c1.b.par_chunks_mut(w))
+            .enumerate()
+            .with_min_len(crate::grid::min_rows(w))
+            .for_each(|(j, (b0, b1))| {
+                let (even, odd) = if j % 2 == 0 { (b0, b1) } else { (b1, b0) };
+                let rr = &r[nx * j..nx * (j + 1)];
+                for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(rr.chunks_exact(2)) {
+                    *e = pair[0];
+                    *o = pair[1];
+                }
+                if nx % 2 == 1 {
+                    even[nx / 2] = rr[nx - 1];
+                }
+            });
     }
 
-    /// r = b − A x.
+    /// Gathers the colour arrays' x into the natural-layout `z`.
+    fn gather_x(&self, z: &mut [f64]) {
+        let (nx, w) = (self.nx, self.w);
+        z.par_chunks_mut(nx)
+            .enumerate()
+            .with_min_len(crate::grid::min_rows(nx))
+            .for_each(|(j, row)| {
+                let (x0, x1) = (
+                    &self.col[0].x[w * j..w * (j + 1)],
+                    &self.col[1].x[w * j..w * (j + 1)],
+                );
+                let (even, odd) = if j % 2 == 0 { (x0, x1) } else { (x1, x0) };
+                for (pair, (e, o)) in row.chunks_exact_mut(2).zip(even.iter().zip(odd)) {
+                    pair[0] = *e;
+                    pair[1] = *o;
+                }
+                if nx % 2 == 1 {
+                    row[nx - 1] = even[nx / 2];
+                }
+            });
+    }
+
+    /// The first pass of a cycle, from x = 0: the cells of colour 0 get b / d (their
+    /// neighbours are all zero), those of colour 1 are left to the next pass, which reads
+    /// only colour 0 (and colour 1 itself across an odd periodic wrap: zeroed then).
+    fn sweep_from_zero(&mut self) {
+        let Colour { x, b, d, .. } = &mut self.col[0];
+        x.par_iter_mut()
+            .zip(b.par_iter().zip(d.par_iter()))
+            .with_min_len(crate::pcg::BLOCK)
+            .for_each(|(x, (b, d))| *x = (b + 0.0) / d);
+        if self.periodic && self.nx % 2 == 1 {
+            self.col[1].x.iter_mut().for_each(|x| *x = 0.0);
+        }
+    }
+
+    /// One Gauss-Seidel pass over the cells of `colour` ((i + j) % 2), in place: they are
+    /// updated from the other colour's values (no two cells of one colour are neighbours,
+    /// except the two ends of a row across a periodic wrap with odd nx, which are updated
+    /// Jacobi-wise, both from the values before the pass). Each colour pass is
+    /// A-self-adjoint, so (red, black) before and (black, red) after make a symmetric cycle.
+    /// Rows in parallel; no cell reads a value its pass writes, so any thread count gives the
+    /// same bits.
+    fn sweep(&mut self, colour: usize) {
+        let (nx, ny, w) = (self.nx, self.ny, self.w);
+        let [c0, c1] = &mut self.col;
+        let (me, other) = if colour == 0 { (c0, &*c1) } else { (c1, &*c0) };
+        let Colour {
+            kw,
+            ke,
+            ks,
+            kn,
+            d,
+            b,
+            x,
+            ..
+        } = me;
+        let (kw, ke, ks, kn, d, b) = (&*kw, &*ke, &*ks, &*kn, &*d, &*b);
+        let ox = &other.x;
+        let lv = LevelView {
+            nx,
+            ny,
+            w,
+            periodic: self.periodic,
+            kx: &self.kx,
+            ky: &self.ky,
+        };
+        x.par_chunks_mut(w)
+            .enumerate()
+            .with_min_len(crate::grid::min_rows(w))
+            .for_each(|(j, row)| {
+                let len = row_len(nx, colour, j);
+                if len == 0 {
+                    return;
+                }
+                let e = lv.edge(ox, colour, j);
+                let r = w * j..w * j + len;
+                let (bj, dj) = (&b[r.clone()], &d[r.clone()]);
+                let first = (bj[0] + e.sum(row, 0)) / dj[0];
+                let last = (bj[len - 1] + e.sum(row, len - 1)) / dj[len - 1];
+                if len > 2 {
+                    let n = len - 2;
+                    if j == 0 || j + 1 == ny {
+                        for h in 1..=n {
+                            row[h] = (bj[h] + e.sum(row, h)) / dj[h];
+                        }
+                    } else {
+                        let i0 = (colour + j) % 2;
+                        let k0 = w * j + 1;
+                        let (kw, ke) = (&kw[k0..][..n], &ke[k0..][..n]);
+                        let (ks, kn) = (&ks[k0..][..n], &kn[k0..][..n]);
+                        let (bj, dj) = (&bj[1..][..n], &dj[1..][..n]);
+                        let xw = &ox[w * j + i0..][..n];
+                        let xe = &ox[w * j + i0 + 1..][..n];
+                        let xs = &ox[w * (j - 1) + 1..][..n];
+                        let xn = &ox[w * (j + 1) + 1..][..n];
+                        let out = &mut row[1..][..n];
+                        for k in 0..n {
+                            let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
+                            out[k] = (bj[k] + s) / dj[k];
+                        }
+                    }
+                }
+                row[0] = first;
+                row[len - 1] = last;
+            });
+    }
+
+    /// r = b − A x, colour by colour.
     fn residual(&mut self) {
-        let nx = self.nx;
-        let mut r = std::mem::take(&mut self.r);
-        {
-            let me = &*self;
-            r.par_chunks_mut(nx)
+        let (nx, ny, w) = (self.nx, self.ny, self.w);
+        let lv = LevelView {
+            nx,
+            ny,
+            w,
+            periodic: self.periodic,
+            kx: &self.kx,
+            ky: &self.ky,
+        };
+        let [c0, c1] = &mut self.col;
+        for colour in 0..2 {
+            let (me, other) = if colour == 0 {
+                (&mut *c0, &*c1)
+            } else {
+                (&mut *c1, &*c0)
+            };
+            let Colour {
+                kw,
+                ke,
+                ks,
+                kn,
+                d,
+                b,
+                x,
+                r,
+            } = me;
+            let (kw, ke, ks, kn, d, b, x) = (&*kw, &*ke, &*ks, &*kn, &*d, &*b, &*x);
+            let ox = &other.x;
+            r.par_chunks_mut(w)
                 .enumerate()
-                .with_min_len(crate::grid::min_rows(nx))
+                .with_min_len(crate::grid::min_rows(w))
                 .for_each(|(j, out)| {
-                    let rg = nx * j..nx * (j + 1);
-                    let (b, d, xr) = (&me.b[rg.clone()], &me.diag[rg.clone()], &me.x[rg]);
-                    me.row(&me.x, j, 0, 1, |i, s| out[i] = b[i] - (d[i] * xr[i] - s));
+                    let len = row_len(nx, colour, j);
+                    if len == 0 {
+                        return;
+                    }
+                    let e = lv.edge(ox, colour, j);
+                    let rg = w * j..w * j + len;
+                    let (bj, dj, xj) = (&b[rg.clone()], &d[rg.clone()], &x[rg]);
+                    let edge_only = j == 0 || j + 1 == ny || len < 3;
+                    for h in 0..len {
+                        if edge_only || h == 0 || h + 1 == len {
+                            out[h] = bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
+                        }
+                    }
+                    if !edge_only {
+                        let n = len - 2;
+                        let i0 = (colour + j) % 2;
+                        let k0 = w * j + 1;
+                        let (kw, ke) = (&kw[k0..][..n], &ke[k0..][..n]);
+                        let (ks, kn) = (&ks[k0..][..n], &kn[k0..][..n]);
+                        let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
+                        let xw = &ox[w * j + i0..][..n];
+                        let xe = &ox[w * j + i0 + 1..][..n];
+                        let xs = &ox[w * (j - 1) + 1..][..n];
+                        let xn = &ox[w * (j + 1) + 1..][..n];
+                        let out = &mut out[1..][..n];
+                        for k in 0..n {
+                            let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
+                            out[k] = bj[k] - (dj[k] * xc[k] - s);
+                        }
+                    }
                 });
         }
-        self.r = r;
+    }
+
+    /// This level's r summed over each 2 × 2 aggregate into `coarse`'s b (in the order
+    /// (2I, 2J), (2I + 1, 2J), (2I, 2J + 1), (2I + 1, 2J + 1), the missing cells of an odd
+    /// edge left out). Fine cell (2I + a, 2J + b) is entry I of its colour's row 2J + b.
+    fn restrict_into(&self, coarse: &mut Level) {
+        let (fnx, fny, fw) = (self.nx, self.ny, self.w);
+        let (cnx, cw) = (coarse.nx, coarse.w);
+        let (r0, r1) = (&self.col[0].r, &self.col[1].r);
+        let [c0, c1] = &mut coarse.col;
+        c0.b.par_chunks_mut(cw)
+            .zip(c1.b.par_chunks_mut(cw))
+            .enumerate()
+            .with_min_len(crate::grid::min_rows(cw))
+            .for_each(|(jj, (b0, b1))| {
+                let (j, two_rows) = (2 * jj, 2 * jj + 1 < fny);
+                let (ra0, ra1) = (&r0[fw * j..fw * (j + 1)], &r1[fw * j..fw * (j + 1)]);
+                let (rb0, rb1) = if two_rows {
+                    (
+                        &r0[fw * (j + 1)..fw * (j + 2)],
+                        &r1[fw * (j + 1)..fw * (j + 2)],
+                    )
+                } else {
+                    (ra0, ra1)
+                };
+                // coarse row jj: even I in colour jj % 2, odd I in the other
+                let (even, odd) = if jj % 2 == 0 { (b0, b1) } else { (b1, b0) };
+                for ii in 0..cnx {
+                    let full = 2 * ii + 1 < fnx;
+                    let mut s = 0.0;
+                    s += ra0[ii];
+                    if full {
+                        s += ra1[ii];
+                    }
+                    if two_rows {
+                        s += rb1[ii];
+                        if full {
+                            s += rb0[ii];
+                        }
+                    }
+                    if ii % 2 == 0 {
+                        even[ii / 2] = s;
+                    } else {
+                        odd[ii / 2] = s;
+                    }
+                }
+            });
+    }
+
+    /// x += 1.5 × `coarse`'s x, piecewise constant over each aggregate: fine entry h of a
+    /// row (i = 2h + i₀) lies in aggregate column h, which alternates between the coarse
+    /// row's two colours.
+    fn prolong_from(&mut self, coarse: &Level) {
+        let (nx, w) = (self.nx, self.w);
+        let cw = coarse.w;
+        for (c, col) in self.col.iter_mut().enumerate() {
+            col.x
+                .par_chunks_mut(w)
+                .enumerate()
+                .with_min_len(crate::grid::min_rows(w))
+                .for_each(|(j, row)| {
+                    let jj = j / 2;
+                    let (x0, x1) = (
+                        &coarse.col[0].x[cw * jj..cw * (jj + 1)],
+                        &coarse.col[1].x[cw * jj..cw * (jj + 1)],
+                    );
+                    let (even, odd) = if jj % 2 == 0 { (x0, x1) } else { (x1, x0) };
+                    let len = row_len(nx, c, j);
+                    let row = &mut row[..len];
+                    let mut pairs = row.chunks_exact_mut(2);
+                    for (pair, (e, o)) in (&mut pairs).zip(even.iter().zip(odd)) {
+                        pair[0] += COARSE_CORRECTION * e;
+                        pair[1] += COARSE_CORRECTION * o;
+                    }
+                    if let [x] = pairs.into_remainder() {
+                        *x += COARSE_CORRECTION * even[len / 2];
+                    }
+                });
+        }
+    }
+}
+
+/// The operator of a level, borrowed apart from its vectors.
+struct LevelView<'a> {
+    nx: usize,
+    ny: usize,
+    w: usize,
+    periodic: bool,
+    kx: &'a [f64],
+    ky: &'a [f64],
+}
+
+impl LevelView<'_> {
+    #[inline]
+    fn edge<'a>(&'a self, other: &'a [f64], c: usize, j: usize) -> Edge<'a> {
+        let (nx, ny) = (self.nx, self.ny);
+        let kx = &self.kx[(nx + 1) * j..(nx + 1) * (j + 1)];
+        Edge {
+            nx,
+            ny,
+            w: self.w,
+            j,
+            c,
+            i0: (c + j) % 2,
+            wrap: if self.periodic { kx[0] } else { 0.0 },
+            kx,
+            kb: &self.ky[nx * j..nx * (j + 1)],
+            ka: &self.ky[nx * (j + 1)..nx * (j + 2)],
+            other,
+        }
     }
 }
 
@@ -273,6 +692,9 @@ pub struct Multigrid {
     /// Level 0 is the fine grid.
     pub levels: Vec<Level>,
     coarse: Dense,
+    /// The coarsest level's b and x in the natural layout, for the dense solve.
+    coarse_b: Vec<f64>,
+    coarse_x: Vec<f64>,
 }
 
 const COARSE_CORRECTION: f64 = 1.5;
@@ -293,6 +715,8 @@ impl Multigrid {
         Self {
             levels,
             coarse: Dense::default(),
+            coarse_b: Vec::new(),
+            coarse_x: Vec::new(),
         }
     }
 
@@ -339,22 +763,35 @@ impl Multigrid {
 
     /// z = M⁻¹ r: one V-cycle from z = 0.
     pub fn apply(&mut self, r: &[f64], z: &mut [f64]) {
-        self.levels[0].b.copy_from_slice(r);
+        self.levels[0].scatter_b(r);
         self.cycle(0);
-        z.copy_from_slice(&self.levels[0].x);
+        self.levels[0].gather_x(z);
     }
 
     fn cycle(&mut self, l: usize) {
         let last = self.levels.len() - 1;
         if l == last {
             let lv = &mut self.levels[l];
-            self.coarse.solve(&lv.b, &mut lv.x);
+            let n = lv.cells();
+            self.coarse_b.resize(n, 0.0);
+            self.coarse_x.resize(n, 0.0);
+            let (nx, w) = (lv.nx, lv.w);
+            for k in 0..n {
+                let (i, j) = (k % nx, k / nx);
+                self.coarse_b[k] = lv.col[(i + j) % 2].b[i / 2 + w * j];
+            }
+            self.coarse.solve(&self.coarse_b, &mut self.coarse_x);
+            for k in 0..n {
+                let (i, j) = (k % nx, k / nx);
+                lv.col[(i + j) % 2].x[i / 2 + w * j] = self.coarse_x[k];
+            }
             return;
         }
         {
             let lv = &mut self.levels[l];
-            lv.x.iter_mut().for_each(|x| *x = 0.0);
-            for _ in 0..SWEEPS {
+            lv.sweep_from_zero();
+            lv.sweep(1);
+            for _ in 1..SWEEPS {
                 lv.sweep(0);
                 lv.sweep(1);
             }
@@ -362,27 +799,12 @@ impl Multigrid {
         }
         {
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
-            let (f, c) = (&fine[l], &mut coarse[0]);
-            c.b.iter_mut().for_each(|x| *x = 0.0);
-            for j in 0..f.ny {
-                for i in 0..f.nx {
-                    c.b[i / 2 + c.nx * (j / 2)] += f.r[i + f.nx * j];
-                }
-            }
+            fine[l].restrict_into(&mut coarse[0]);
         }
         self.cycle(l + 1);
         {
             let (fine, coarse) = self.levels.split_at_mut(l + 1);
-            let (f, c) = (&mut fine[l], &coarse[0]);
-            let (fnx, cnx) = (f.nx, c.nx);
-            f.x.par_chunks_mut(fnx)
-                .enumerate()
-                .with_min_len(crate::grid::min_rows(fnx))
-                .for_each(|(j, row)| {
-                    for (i, x) in row.iter_mut().enumerate() {
-                        *x += COARSE_CORRECTION * c.x[i / 2 + cnx * (j / 2)];
-                    }
-                });
+            fine[l].prolong_from(&coarse[0]);
         }
         let lv = &mut self.levels[l];
         for _ in 0..SWEEPS {
@@ -433,6 +855,96 @@ mod tests {
         extra[nx * (ny - 1)] = 1.0 / 1.2;
         mg.set(&kx, &ky, &extra);
         mg
+    }
+
+    /// The V-cycle written plainly on the natural layout (x and b as nx × ny arrays, each
+    /// colour pass into a copy), the form this file had before the colour-split layout.
+    fn reference_cycle(mg: &Multigrid, l: usize, b: &[f64]) -> Vec<f64> {
+        let lv = &mg.levels[l];
+        let (nx, ny) = (lv.nx, lv.ny);
+        if l + 1 == mg.levels.len() {
+            let mut d = Dense::default();
+            d.factor(lv);
+            let mut x = vec![0.0; lv.cells()];
+            d.solve(b, &mut x);
+            return x;
+        }
+        let sweep = |x: &[f64], colour: usize| {
+            let mut y = x.to_vec();
+            for j in 0..ny {
+                lv.row(x, j, (colour + j) % 2, 2, |i, s| {
+                    y[i + nx * j] = (b[i + nx * j] + s) / lv.diag[i + nx * j]
+                });
+            }
+            y
+        };
+        let mut x = vec![0.0; lv.cells()];
+        for _ in 0..SWEEPS {
+            x = sweep(&x, 0);
+            x = sweep(&x, 1);
+        }
+        let mut r = vec![0.0; lv.cells()];
+        for j in 0..ny {
+            lv.row(&x, j, 0, 1, |i, s| {
+                let k = i + nx * j;
+                r[k] = b[k] - (lv.diag[k] * x[k] - s)
+            });
+        }
+        let c = &mg.levels[l + 1];
+        let mut cb = vec![0.0; c.cells()];
+        for j in 0..ny {
+            for i in 0..nx {
+                cb[i / 2 + c.nx * (j / 2)] += r[i + nx * j];
+            }
+        }
+        let cx = reference_cycle(mg, l + 1, &cb);
+        for j in 0..ny {
+            for i in 0..nx {
+                x[i + nx * j] += COARSE_CORRECTION * cx[i / 2 + c.nx * (j / 2)];
+            }
+        }
+        for _ in 0..SWEEPS {
+            x = sweep(&x, 1);
+            x = sweep(&x, 0);
+        }
+        x
+    }
+
+    #[test]
+    fn colour_split_cycle_equals_the_plain_cycle_bit_for_bit() {
+        // Cost: ~20 ms. Reference: `reference_cycle`, the textbook red-black V-cycle on the
+        // natural layout. The colour-split arrays, the in-place passes, the Jacobi-wise
+        // periodic wrap of odd rows and the aggregates of odd edges must give the same sums
+        // in the same order, so the same bits, on even and odd sizes, with and without
+        // wrap, on 1 and 3 threads.
+        for &(nx, ny, periodic) in &[
+            (64usize, 32usize, false),
+            (63, 17, true),
+            (64, 31, true),
+            (37, 22, false),
+            (5, 3, true),
+            (130, 9, false),
+        ] {
+            let mut mg = two_phase(nx, ny, periodic);
+            let n = nx * ny;
+            let r: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+            let want = reference_cycle(&mg, 0, &r);
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut z = vec![0.0; n];
+                pool.install(|| mg.apply(&r, &mut z));
+                for (k, (a, b)) in z.iter().zip(&want).enumerate() {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "{nx} x {ny} periodic={periodic}, {threads} threads, cell {k}: {a} != {b}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
