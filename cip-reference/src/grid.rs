@@ -265,8 +265,8 @@ impl Layout {
     pub fn sample(&self, a: &[f64], x: f64, y: f64) -> f64 {
         let fx = x / self.dx - if self.x_faced { 0.0 } else { 0.5 };
         let fy = y / self.dx - if self.y_faced { 0.0 } else { 0.5 };
-        let i0 = fx.floor();
-        let j0 = fy.floor();
+        let i0 = floor(fx);
+        let j0 = floor(fy);
         let tx = fx - i0;
         let ty = fy - j0;
         let (i0, j0) = (i0 as isize, j0 as isize);
@@ -282,6 +282,20 @@ impl Layout {
         let f01 = self.value(a, i0, j0 + 1);
         let f11 = self.value(a, i0 + 1, j0 + 1);
         (1.0 - ty) * ((1.0 - tx) * f00 + tx * f10) + ty * ((1.0 - tx) * f01 + tx * f11)
+    }
+}
+
+/// ⌊v⌋ for |v| < 2⁶³ (a sample point is at most a cell outside the grid), without the libm
+/// call `f64::floor` is on the x86-64 baseline (SSE4.1's `roundsd` is not in it): truncation
+/// toward zero, less one below zero where that was not exact. Equal to `f64::floor` there,
+/// except that −0.0 gives +0.0 (the same cell and weight).
+#[inline]
+pub fn floor(v: f64) -> f64 {
+    let t = v as i64 as f64;
+    if t > v {
+        t - 1.0
+    } else {
+        t
     }
 }
 
@@ -330,6 +344,38 @@ impl<'a> MacVelocity<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn floor_matches_the_library_floor() {
+        // Reference: f64::floor, on integers, halves, values next to integers and random
+        // values of both signs (−0.0 → +0.0 is the one documented difference).
+        let mut v = vec![
+            0.0,
+            1.0,
+            -1.0,
+            0.5,
+            -0.5,
+            1e-300,
+            -1e-300,
+            1e15 + 0.5,
+            -1e15 - 0.5,
+        ];
+        for k in -300i64..300 {
+            let x = k as f64;
+            v.extend([x, x + 0.25, x - 0.25, x.next_up(), x.next_down()]);
+        }
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..10_000 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            v.push((s >> 11) as f64 / (1u64 << 53) as f64 * 2e6 - 1e6);
+        }
+        for x in v {
+            assert_eq!(floor(x), x.floor(), "floor({x:e})");
+        }
+        assert_eq!(floor(-0.0).to_bits(), 0.0f64.to_bits());
+    }
 
     fn grid(periodic: bool, boundary: Boundary) -> Grid {
         Grid {
