@@ -17,15 +17,19 @@
 //! against ~25 and ~21 with multigrid).
 //!
 //! **Determinism.** Dot products are summed over fixed blocks of [`BLOCK`] entries (in
-//! parallel when large), then the block sums serially in order; the matrix-vector product is
-//! row-parallel; the triangular solves are serial. So 1 and N threads give the same bits.
+//! parallel when large; within a block in eight interleaved partial sums combined in a fixed
+//! order, so that the additions do not wait on each other), then the block sums serially in
+//! order; the CG update x += αp, r −= αq and ‖r‖² are one pass over the same blocks; the
+//! matrix-vector product is row-parallel; the triangular solves are serial. So 1 and N
+//! threads give the same bits.
 
 use rayon::prelude::*;
 
 /// Block length of the reductions.
 pub const BLOCK: usize = 4096;
 
-/// A square sparse matrix in compressed sparse row form, columns sorted in every row.
+/// A square sparse matrix in compressed sparse row form, columns sorted in every row (the
+/// padding of a [`Csr::from_pattern_padded`] matrix, after them, excepted).
 #[derive(Debug, Clone, Default)]
 pub struct Csr {
     /// Number of rows (= columns).
@@ -38,6 +42,9 @@ pub struct Csr {
     pub val: Vec<f64>,
     /// Position of the diagonal entry of each row.
     pub diag: Vec<usize>,
+    /// Entries per row when every row has the same number (a matrix from
+    /// [`Csr::from_pattern_padded`]), else 0.
+    pub width: usize,
 }
 
 impl Csr {
@@ -68,6 +75,40 @@ impl Csr {
             col,
             val: vec![0.0; nnz],
             diag,
+            width: 0,
+        }
+    }
+
+    /// As [`Csr::from_pattern`], with every row then padded to the longest row's length by
+    /// entries in the diagonal's column after the row's own (value zero; [`Csr::pos`] finds
+    /// the row's own diagonal first, so an assembly never writes them). The product then
+    /// runs a loop of fixed length per row (unrolled for the viscous matrix's nine entries)
+    /// and adds 0 × x_i for each padding entry, which changes no sum. Not for
+    /// [`IncompleteCholesky`], whose factorisation assumes each column once per row.
+    pub fn from_pattern_padded(rows: Vec<Vec<u32>>) -> Self {
+        let a = Self::from_pattern(rows);
+        let width = (0..a.n)
+            .map(|i| a.row_ptr[i + 1] - a.row_ptr[i])
+            .max()
+            .unwrap_or(0);
+        let mut col = Vec::with_capacity(a.n * width);
+        let mut diag = Vec::with_capacity(a.n);
+        let mut row_ptr = Vec::with_capacity(a.n + 1);
+        row_ptr.push(0);
+        for i in 0..a.n {
+            let r = &a.col[a.row_ptr[i]..a.row_ptr[i + 1]];
+            diag.push(col.len() + (a.diag[i] - a.row_ptr[i]));
+            col.extend_from_slice(r);
+            col.resize(width * (i + 1), i as u32);
+            row_ptr.push(col.len());
+        }
+        Self {
+            n: a.n,
+            row_ptr,
+            val: vec![0.0; col.len()],
+            col,
+            diag,
+            width,
         }
     }
 
@@ -83,6 +124,11 @@ impl Csr {
 
     /// y = A x, rows in parallel.
     pub fn matvec(&self, x: &[f64], y: &mut [f64]) {
+        match self.width {
+            0 => {}
+            9 => return self.matvec_fixed::<9>(x, y),
+            w => return self.matvec_width(w, x, y),
+        }
         y.par_chunks_mut(BLOCK)
             .enumerate()
             .with_min_len(crate::grid::min_rows(BLOCK))
@@ -93,6 +139,52 @@ impl Csr {
                     let mut s = 0.0;
                     for p in self.row_ptr[i]..self.row_ptr[i + 1] {
                         s += self.val[p] * x[self.col[p] as usize];
+                    }
+                    *yi = s;
+                }
+            });
+    }
+}
+
+impl Csr {
+    /// y = A x for a matrix of `W` entries in every row.
+    fn matvec_fixed<const W: usize>(&self, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(BLOCK)
+            .enumerate()
+            .with_min_len(crate::grid::min_rows(BLOCK))
+            .for_each(|(b, ys)| {
+                let r = W * b * BLOCK..W * (b * BLOCK + ys.len());
+                let (cols, vals) = (&self.col[r.clone()], &self.val[r]);
+                for ((yi, c), v) in ys
+                    .iter_mut()
+                    .zip(cols.chunks_exact(W))
+                    .zip(vals.chunks_exact(W))
+                {
+                    let mut s = 0.0;
+                    for k in 0..W {
+                        s += v[k] * x[c[k] as usize];
+                    }
+                    *yi = s;
+                }
+            });
+    }
+
+    /// y = A x for a matrix of `w` entries in every row, `w` not one of the unrolled cases.
+    fn matvec_width(&self, w: usize, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(BLOCK)
+            .enumerate()
+            .with_min_len(crate::grid::min_rows(BLOCK))
+            .for_each(|(b, ys)| {
+                let r = w * b * BLOCK..w * (b * BLOCK + ys.len());
+                let (cols, vals) = (&self.col[r.clone()], &self.val[r]);
+                for ((yi, c), v) in ys
+                    .iter_mut()
+                    .zip(cols.chunks_exact(w))
+                    .zip(vals.chunks_exact(w))
+                {
+                    let mut s = 0.0;
+                    for (c, v) in c.iter().zip(v) {
+                        s += v * x[*c as usize];
                     }
                     *yi = s;
                 }
@@ -115,6 +207,7 @@ pub struct IncompleteCholesky {
 impl IncompleteCholesky {
     /// Factorises `a`; `tau` = 0 for IC(0), ≈ 0.97 for relaxed MIC(0).
     pub fn factor(&mut self, a: &Csr, tau: f64) {
+        debug_assert_eq!(a.width, 0, "a padded matrix repeats the diagonal's column");
         let n = a.n;
         self.lu.clear();
         self.lu.extend_from_slice(&a.val);
@@ -218,13 +311,36 @@ pub struct PcgWork {
     partial: Vec<f64>,
 }
 
-/// Σ a_i b_i over fixed blocks, block sums added serially in order.
+/// Σ a_i b_i over one block: eight interleaved partial sums (independent, so the compiler
+/// keeps them in vector registers instead of one chain of dependent additions), combined
+/// pairwise in a fixed order, then the tail.
+#[inline]
+fn block_dot(a: &[f64], b: &[f64]) -> f64 {
+    const L: usize = 8;
+    let mut acc = [0.0; L];
+    let (ca, cb) = (a.chunks_exact(L), b.chunks_exact(L));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for l in 0..L {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
+}
+
+/// Σ a_i b_i over fixed blocks of [`BLOCK`] entries (in parallel when there are several),
+/// block sums added serially in order: the same bits on any thread count.
 pub fn dot(a: &[f64], b: &[f64], partial: &mut Vec<f64>) -> f64 {
     let nb = a.len().div_ceil(BLOCK);
     partial.resize(nb, 0.0);
     let block = |k: usize| -> f64 {
         let r = k * BLOCK..((k + 1) * BLOCK).min(a.len());
-        a[r.clone()].iter().zip(&b[r]).map(|(x, y)| x * y).sum()
+        block_dot(&a[r.clone()], &b[r])
     };
     if nb > 1 {
         partial
@@ -234,6 +350,34 @@ pub fn dot(a: &[f64], b: &[f64], partial: &mut Vec<f64>) -> f64 {
     } else if nb == 1 {
         partial[0] = block(0);
     }
+    partial.iter().sum()
+}
+
+/// The CG update x += α p, r −= α q in one pass, returning r·r as [`dot`] sums it.
+fn update_and_norm(
+    alpha: f64,
+    x: &mut [f64],
+    p: &[f64],
+    r: &mut [f64],
+    q: &[f64],
+    partial: &mut Vec<f64>,
+) -> f64 {
+    let nb = r.len().div_ceil(BLOCK);
+    partial.resize(nb, 0.0);
+    partial
+        .par_iter_mut()
+        .zip(r.par_chunks_mut(BLOCK))
+        .zip(x.par_chunks_mut(BLOCK))
+        .zip(p.par_chunks(BLOCK).zip(q.par_chunks(BLOCK)))
+        .for_each(|(((s, r), x), (p, q))| {
+            for (x, p) in x.iter_mut().zip(p) {
+                *x += alpha * p;
+            }
+            for (r, q) in r.iter_mut().zip(q) {
+                *r -= alpha * q;
+            }
+            *s = block_dot(r, r);
+        });
     partial.iter().sum()
 }
 
@@ -339,15 +483,7 @@ pub fn pcg_with<A: Operator, M: Preconditioner>(
             };
         }
         let alpha = rz / pq;
-        x.par_iter_mut()
-            .zip(w.p.par_iter())
-            .with_min_len(BLOCK)
-            .for_each(|(x, p)| *x += alpha * p);
-        w.r.par_iter_mut()
-            .zip(w.q.par_iter())
-            .with_min_len(BLOCK)
-            .for_each(|(r, q)| *r -= alpha * q);
-        rr = dot(&w.r, &w.r, &mut w.partial);
+        rr = update_and_norm(alpha, x, &w.p, &mut w.r, &w.q, &mut w.partial);
         if !rr.is_finite() {
             return SolveInfo {
                 iterations: it,
@@ -411,6 +547,60 @@ mod tests {
             }
         }
         a
+    }
+
+    #[test]
+    fn padded_rows_give_the_same_product() {
+        // Cost: < 1 ms. Reference: the unpadded matrix's product (and the blocked dot
+        // against a plain serial sum to round-off). Rows of 3, 4 and 5 entries padded to 5
+        // (the general fixed-width loop), and rows padded to 9 (the unrolled loop), on more
+        // than one block of rows.
+        for (n, extra) in [(70usize, 0usize), (70, 4)] {
+            let plain = laplacian(n);
+            let rows: Vec<Vec<u32>> = (0..plain.n)
+                .map(|i| {
+                    let mut r = plain.col[plain.row_ptr[i]..plain.row_ptr[i + 1]].to_vec();
+                    // columns that only widen the rows (value 0 in both matrices)
+                    for e in 1..=extra {
+                        r.push(((i + e * 97) % plain.n) as u32);
+                    }
+                    r
+                })
+                .collect();
+            let (mut a, mut b) = (
+                Csr::from_pattern(rows.clone()),
+                Csr::from_pattern_padded(rows),
+            );
+            assert_eq!(b.width, if extra == 0 { 5 } else { 9 });
+            for m in [&mut a, &mut b] {
+                for i in 0..m.n {
+                    for p in m.row_ptr[i]..m.row_ptr[i + 1] {
+                        let j = m.col[p] as usize;
+                        if p == m.diag[i] {
+                            m.val[p] = 4.0 + (i % 7) as f64;
+                        } else if j != i
+                            && plain.col[plain.row_ptr[i]..plain.row_ptr[i + 1]]
+                                .contains(&(j as u32))
+                        {
+                            m.val[p] = -1.0 - (j % 3) as f64 * 0.1;
+                        }
+                    }
+                }
+            }
+            let x: Vec<f64> = (0..a.n).map(|i| ((i * 7919) % 101) as f64 - 50.5).collect();
+            let (mut ya, mut yb) = (vec![0.0; a.n], vec![0.0; a.n]);
+            a.matvec(&x, &mut ya);
+            b.matvec(&x, &mut yb);
+            for (i, (p, q)) in ya.iter().zip(&yb).enumerate() {
+                assert_eq!(p.to_bits(), q.to_bits(), "row {i}: {p} != {q}");
+            }
+            let serial: f64 = ya.iter().zip(&x).map(|(p, q)| p * q).sum();
+            let blocked = dot(&ya, &x, &mut Vec::new());
+            assert!(
+                (blocked - serial).abs() <= 1e-12 * serial.abs(),
+                "{blocked} {serial}"
+            );
+        }
     }
 
     #[test]

@@ -55,6 +55,24 @@ pub struct ViscousSolver {
     mac: Vec<u32>,
     /// Number of u unknowns.
     n_u: usize,
+    /// Every term of the dissipation in [`ViscousSolver::for_each_term`]'s order, with the
+    /// matrix entries it adds to: the assembly is then one pass over these, no search.
+    terms: Vec<TermEntries>,
+    /// (position in the matrix values, c_p c_q) of each term's entries, term after term.
+    entries: Vec<(u32, f64)>,
+}
+
+/// A term's viscosity source and the range of its entries in `ViscousSolver::entries`.
+#[derive(Debug, Clone, Copy)]
+struct TermEntries {
+    /// Vertex (true, κ = ½ w η_v) or cell (false, κ = η_c) term.
+    vertex: bool,
+    /// Vertex or cell index.
+    k: u32,
+    /// The vertex weight w (1 inside, ½ on a wall, ¼ in a corner).
+    w: f64,
+    /// Number of entries (t.n², at most 16).
+    n: u8,
 }
 
 /// A term κ (Σ c_k x_k)² of the dissipation: up to four (unknown, coefficient) pairs.
@@ -125,7 +143,25 @@ impl ViscousSolver {
                 }
             }
         });
-        s.a = Csr::from_pattern(rows);
+        s.a = Csr::from_pattern_padded(rows);
+        let (mut terms, mut entries) = (Vec::new(), Vec::new());
+        s.for_each_term(grid, |(vertex, k, w), t| {
+            for p in 0..t.n {
+                for q in 0..t.n {
+                    let pos = s.a.pos(t.id[p] as usize, t.id[q] as usize);
+                    // c ∈ {0, ±1, ±2}: (h c_p) c_q = h (c_p c_q) exactly
+                    entries.push((pos as u32, t.c[p] * t.c[q]));
+                }
+            }
+            terms.push(TermEntries {
+                vertex,
+                k: k as u32,
+                w,
+                n: (t.n * t.n) as u8,
+            });
+        });
+        s.terms = terms;
+        s.entries = entries;
         s.lattice_u = Lattice::new(
             if grid.periodic_x { nx } else { nx - 1 },
             ny,
@@ -255,17 +291,21 @@ impl ViscousSolver {
         let mut a = std::mem::take(&mut self.a);
         a.val.iter_mut().for_each(|x| *x = 0.0);
         let inv_dx2 = 1.0 / (grid.dx * grid.dx);
-        self.for_each_term(grid, |(vertex, k, w), t| {
-            let kappa = if vertex { 0.5 * w * eta_n[k] } else { eta_c[k] };
+        let mut e = 0;
+        for t in &self.terms {
+            let k = t.k as usize;
+            let kappa = if t.vertex {
+                0.5 * t.w * eta_n[k]
+            } else {
+                eta_c[k]
+            };
             let h = 2.0 * kappa * inv_dx2;
-            for p in 0..t.n {
-                let row = t.id[p] as usize;
-                for q in 0..t.n {
-                    let pos = a.pos(row, t.id[q] as usize);
-                    a.val[pos] += h * t.c[p] * t.c[q];
-                }
+            let n = t.n as usize;
+            for &(pos, cc) in &self.entries[e..e + n] {
+                a.val[pos as usize] += h * cc;
             }
-        });
+            e += n;
+        }
         for (k, &m) in self.mac.iter().enumerate() {
             let rho = if k < self.n_u {
                 rho_u[m as usize]
@@ -398,6 +438,68 @@ mod tests {
     use super::*;
     use crate::config::Boundary;
 
+    #[test]
+    fn assembly_from_the_term_map_equals_assembly_by_search() {
+        // Cost: ~5 ms. Reference: the matrix built term by term, each entry found by its
+        // (row, column) in the pattern (the assembly before the term map); the same
+        // contributions in the same order, so the same bits, on walls of both kinds and with
+        // the periodic wrap, for random viscosities and densities.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (periodic_x, boundary) in [
+            (false, Boundary::NoSlip),
+            (false, Boundary::FreeSlip),
+            (true, Boundary::NoSlip),
+        ] {
+            let grid = Grid {
+                nx: 9,
+                ny: 6,
+                dx: 0.1,
+                periodic_x,
+                boundary,
+            };
+            let mut s = ViscousSolver::new(&grid);
+            let rho_u: Vec<f64> = (0..grid.nu()).map(|_| 1.0 + 2000.0 * rnd()).collect();
+            let rho_v: Vec<f64> = (0..grid.nv()).map(|_| 1.0 + 2000.0 * rnd()).collect();
+            let eta_c: Vec<f64> = (0..grid.cells()).map(|_| 1e5 * rnd()).collect();
+            let eta_n: Vec<f64> = (0..grid.nvert()).map(|_| 1e5 * rnd()).collect();
+            let dt = 1e-3;
+            s.assemble(&grid, &rho_u, &rho_v, &eta_c, &eta_n, dt);
+            let mut want = vec![0.0; s.a.val.len()];
+            let inv_dx2 = 1.0 / (grid.dx * grid.dx);
+            s.for_each_term(&grid, |(vertex, k, w), t| {
+                let kappa = if vertex { 0.5 * w * eta_n[k] } else { eta_c[k] };
+                let h = 2.0 * kappa * inv_dx2;
+                for p in 0..t.n {
+                    for q in 0..t.n {
+                        want[s.a.pos(t.id[p] as usize, t.id[q] as usize)] += h * t.c[p] * t.c[q];
+                    }
+                }
+            });
+            for (k, &m) in s.mac.iter().enumerate() {
+                let rho = if k < s.n_u {
+                    rho_u[m as usize]
+                } else {
+                    rho_v[m as usize]
+                };
+                want[s.a.diag[k]] += rho / dt;
+            }
+            for (p, (a, b)) in s.a.val.iter().zip(&want).enumerate() {
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{periodic_x} {boundary:?} entry {p}"
+                );
+            }
+            assert_eq!(s.a.width, 9, "rows padded to the interior's nine entries");
+        }
+    }
+
     /// Max error of K u against 2η(π/L)² u for the Taylor–Green field on an n × n grid.
     fn taylor_green_error(n: usize) -> (f64, f64) {
         let l = 1.0;
@@ -416,10 +518,15 @@ mod tests {
         let eta_c = vec![eta; grid.cells()];
         let eta_n = vec![eta; grid.nvert()];
         s.assemble(&grid, &rho_u, &rho_v, &eta_c, &eta_n, dt);
-        // the matrix is symmetric
+        // the matrix is symmetric (the rows' padding, zeros in the diagonal's column after
+        // the row's own entries, left out)
         for i in 0..s.a.n {
             for p in s.a.row_ptr[i]..s.a.row_ptr[i + 1] {
                 let j = s.a.col[p] as usize;
+                if j == i && p != s.a.diag[i] {
+                    assert_eq!(s.a.val[p], 0.0, "padding stays zero");
+                    continue;
+                }
                 assert!(
                     (s.a.val[p] - s.a.val[s.a.pos(j, i)]).abs() < 1e-9 * s.a.val[p].abs().max(1.0)
                 );
@@ -484,6 +591,10 @@ struct Lattice {
     kx: Vec<f64>,
     ky: Vec<f64>,
     extra: Vec<f64>,
+    /// Position in the matrix values of each x-face's and y-face's off-diagonal (NONE where
+    /// the face coefficient is zero), found on the first extraction: the pattern is fixed.
+    pos_x: Vec<u32>,
+    pos_y: Vec<u32>,
 }
 
 impl Lattice {
@@ -496,6 +607,8 @@ impl Lattice {
             kx: vec![0.0; (w + 1) * h],
             ky: vec![0.0; w * (h + 1)],
             extra: vec![0.0; w * h],
+            pos_x: Vec::new(),
+            pos_y: Vec::new(),
         }
     }
 
@@ -505,34 +618,47 @@ impl Lattice {
     /// spectrally equivalent to the full operator, with a bound independent of η and dx.
     fn extract(&mut self, a: &Csr, mg: &mut Multigrid) {
         let (w, h, o) = (self.w, self.h, self.offset);
-        let entry = |k: usize, nb: usize| -> f64 { -a.val[a.pos(k, nb)] };
-        for b in 0..h {
-            for i in 0..=w {
-                let wall = !self.periodic && (i == 0 || i == w);
-                self.kx[i + (w + 1) * b] = if wall || i == w || (self.periodic && w < 2) {
-                    0.0
-                } else {
-                    let k = o + i + w * b;
-                    let west = if i == 0 { o + w - 1 + w * b } else { k - 1 };
-                    let c = entry(k, west);
-                    // periodic with two columns: west and east are one entry
-                    if self.periodic && w == 2 {
-                        0.5 * c
+        if self.pos_x.is_empty() {
+            for b in 0..h {
+                for i in 0..=w {
+                    let wall = !self.periodic && (i == 0 || i == w);
+                    self.pos_x
+                        .push(if wall || i == w || (self.periodic && w < 2) {
+                            NONE
+                        } else {
+                            let k = o + i + w * b;
+                            let west = if i == 0 { o + w - 1 + w * b } else { k - 1 };
+                            a.pos(k, west) as u32
+                        });
+                }
+            }
+            for b in 0..=h {
+                for i in 0..w {
+                    self.pos_y.push(if b == 0 || b == h {
+                        NONE
                     } else {
-                        c
-                    }
-                };
+                        let k = o + i + w * b;
+                        a.pos(k, k - w) as u32
+                    });
+                }
             }
         }
-        for b in 0..=h {
-            for i in 0..w {
-                self.ky[i + w * b] = if b == 0 || b == h {
-                    0.0
+        // periodic with two columns: west and east are one entry
+        let half = if self.periodic && w == 2 { 0.5 } else { 1.0 };
+        for (k, &p) in self.kx.iter_mut().zip(&self.pos_x) {
+            *k = if p == NONE {
+                0.0
+            } else {
+                let c = -a.val[p as usize];
+                if half != 1.0 {
+                    half * c
                 } else {
-                    let k = o + i + w * b;
-                    entry(k, k - w)
-                };
-            }
+                    c
+                }
+            };
+        }
+        for (k, &p) in self.ky.iter_mut().zip(&self.pos_y) {
+            *k = if p == NONE { 0.0 } else { -a.val[p as usize] };
         }
         for b in 0..h {
             for i in 0..w {
