@@ -587,7 +587,16 @@ fn cip_rows(
             }
             Ok((start.elapsed().as_secs_f64(), p, v, ph))
         })?;
-        notes.push(cip_split(label, t, steps, cells, &phases, pit, vit));
+        notes.push(cip_split(
+            label,
+            t,
+            steps,
+            cells,
+            &phases,
+            pit,
+            vit,
+            base.config(),
+        ));
         let rate = cells as f64 * steps as f64 / wall;
         let eff = single.map_or(1.0, |r1| rate / (r1 * t as f64));
         single.get_or_insert(rate);
@@ -617,6 +626,7 @@ fn cip_split(
     ph: &cip_reference::PhaseSeconds,
     pressure_iterations: usize,
     viscous_iterations: usize,
+    config: &cip_reference::CipConfig,
 ) -> String {
     let total = ph.total().max(f64::MIN_POSITIVE);
     let per_step = total / steps as f64;
@@ -624,7 +634,7 @@ fn cip_split(
     let per_iter = |s: f64, it: usize| 1e3 * s / it.max(1) as f64;
     let target = 1e3 * cells as f64 / 2.0e6;
     format!(
-        "{label}, {threads} thread(s): a step takes {:.0} ms — properties {:.0} %, viscous solve {:.0} % ({:.1} CG iterations per step, {:.2} ms each), pressure solve {:.0} % ({:.1} iterations, {:.2} ms each), advection {:.0} %, checks {:.0} %. 2 × 10⁶ cell-steps/s would allow {target:.0} ms per step; the two solves alone take {:.0} ms.",
+        "{label}, {threads} thread(s): a step takes {:.0} ms — properties {:.0} %, viscous solve {:.0} % ({:.1} CG iterations per step, {:.2} ms each), pressure solve {:.0} % ({:.1} iterations, {:.2} ms each), advection {:.0} %, checks {:.0} %. 2 × 10⁶ cell-steps/s would allow {target:.0} ms per step; the two solves alone take {:.0} ms, so at these iteration counts (relative tolerances: pressure {:.0e}, viscous {:.0e}) each solve iteration would have to be {:.1}× faster with everything else free. An iteration is one multigrid V-cycle per velocity component (viscous) or one (pressure), one product with the matrix and three dot products: memory-bound passes over the grid's arrays.",
         1e3 * per_step,
         share(ph.properties),
         share(ph.viscous),
@@ -636,6 +646,9 @@ fn cip_split(
         share(ph.advection),
         share(ph.checks),
         1e3 * (ph.viscous + ph.pressure) / steps as f64,
+        config.pressure_tol,
+        config.viscous_tol,
+        1e3 * (ph.viscous + ph.pressure) / steps as f64 / target,
     )
 }
 
