@@ -24,12 +24,14 @@
 //! **Layout.** The cycle's vectors and a copy of each level's operator are stored split by
 //! colour (`Colour`): the red cells of a row side by side, then the black ones, so a colour
 //! pass streams through its own coefficients (west, east, south, north, diagonal) and writes
-//! its x in place, reading only the other colour's x; the interior of each row is a loop
+//! its x in place, reading only the other colour's x (but for the two ends of a row of odd
+//! nx across the periodic wrap, which share a colour and are updated Jacobi-wise, both from
+//! the values before the pass, by one task); the interior of each row is a loop
 //! without branches that the compiler vectorises, the ends of each row (walls, the periodic
 //! wrap) and the first and last rows take the general form. Rows are done in parallel and no
-//! cell reads a value its pass writes, so any thread count gives the same bits, and the same
+//! task reads a value another task writes in the same pass, so any thread count gives the same bits, and the same
 //! bits as the plain natural-layout cycle (a test keeps them equal). The first pass starts
-//! from x = 0 without zeroing it (red = b / d). Measured on the 500 × 200 two-phase level,
+//! from x = 0 without zeroing red (red = b / d; black is zeroed only for odd nx). Measured on the 500 × 200 two-phase level,
 //! one V-cycle: 2.53 ms on 1 thread, 1.23 ms on 2 in the natural layout with a copy per
 //! pass; 1.33–1.41 ms and 0.96 ms split by colour (AMD EPYC VM, 2 cores, shared). Storing
 //! 1/d to multiply instead of divide was not measurably faster and was not kept.
@@ -67,7 +69,9 @@ impl Colour {
             ke: z(),
             ks: z(),
             kn: z(),
-            d: z(),
+            // 1 in the unused slot at the end of a short row (odd nx), so that the whole-array
+            // first pass writes 0 there, not 0 / 0
+            d: vec![1.0; n],
             x: z(),
             b: z(),
             r: z(),
@@ -158,7 +162,7 @@ impl Edge<'_> {
 #[inline]
 fn row_len(nx: usize, c: usize, j: usize) -> usize {
     let i0 = (c + j) % 2;
-    (nx + 1 - i0.min(nx + 1)) / 2
+    (nx + 1 - i0) / 2
 }
 
 impl Level {
@@ -358,14 +362,16 @@ impl Level {
 
     /// The first pass of a cycle, from x = 0: the cells of colour 0 get b / d (their
     /// neighbours are all zero), those of colour 1 are left to the next pass, which reads
-    /// only colour 0 (and colour 1 itself across an odd periodic wrap: zeroed then).
+    /// only colour 0, except at the two ends of a row of odd nx, which share a colour and
+    /// read each other (through the periodic wrap, or times the zero wrap coefficient
+    /// without it): colour 1 is zeroed then, as the whole x was before.
     fn sweep_from_zero(&mut self) {
         let Colour { x, b, d, .. } = &mut self.col[0];
         x.par_iter_mut()
             .zip(b.par_iter().zip(d.par_iter()))
             .with_min_len(crate::pcg::BLOCK)
             .for_each(|(x, (b, d))| *x = (b + 0.0) / d);
-        if self.periodic && self.nx % 2 == 1 {
+        if self.nx % 2 == 1 {
             self.col[1].x.iter_mut().for_each(|x| *x = 0.0);
         }
     }
@@ -375,7 +381,8 @@ impl Level {
     /// except the two ends of a row across a periodic wrap with odd nx, which are updated
     /// Jacobi-wise, both from the values before the pass). Each colour pass is
     /// A-self-adjoint, so (red, black) before and (black, red) after make a symmetric cycle.
-    /// Rows in parallel; no cell reads a value its pass writes, so any thread count gives the
+    /// Rows in parallel; a cell reads another's value of the same pass only at those two
+    /// ends, which one task computes before writing either, so any thread count gives the
     /// same bits.
     fn sweep(&mut self, colour: usize) {
         let (nx, ny, w) = (self.nx, self.ny, self.w);
@@ -763,6 +770,9 @@ impl Multigrid {
 
     /// z = M⁻¹ r: one V-cycle from z = 0.
     pub fn apply(&mut self, r: &[f64], z: &mut [f64]) {
+        if self.levels[0].cells() == 0 {
+            return; // a lattice without unknowns (a one-cell-wide walled grid's u)
+        }
         self.levels[0].scatter_b(r);
         self.cycle(0);
         self.levels[0].gather_x(z);
@@ -910,38 +920,106 @@ mod tests {
         x
     }
 
+    /// A hierarchy with a random coefficient on every inner face (walls zero; the periodic
+    /// wrap face random), spanning 1 : 10⁴, and a pin in the top-left cell.
+    fn random_faces(nx: usize, ny: usize, periodic: bool, seed: u64) -> Multigrid {
+        let mut st = seed | 1;
+        let mut rnd = || {
+            st ^= st << 13;
+            st ^= st >> 7;
+            st ^= st << 17;
+            10f64.powf(-4.0 * ((st >> 11) as f64 / (1u64 << 53) as f64))
+        };
+        let mut kx = vec![0.0; (nx + 1) * ny];
+        for j in 0..ny {
+            for i in 0..nx {
+                if i > 0 || (periodic && nx > 1) {
+                    kx[i + (nx + 1) * j] = rnd();
+                }
+            }
+        }
+        let mut ky = vec![0.0; nx * (ny + 1)];
+        for j in 1..ny {
+            for i in 0..nx {
+                ky[i + nx * j] = rnd();
+            }
+        }
+        let mut extra = vec![0.0; nx * ny];
+        extra[nx * (ny - 1)] = 1.0;
+        let mut mg = Multigrid::new(nx, ny, periodic);
+        mg.set(&kx, &ky, &extra);
+        mg
+    }
+
     #[test]
     fn colour_split_cycle_equals_the_plain_cycle_bit_for_bit() {
-        // Cost: ~20 ms. Reference: `reference_cycle`, the textbook red-black V-cycle on the
-        // natural layout. The colour-split arrays, the in-place passes, the Jacobi-wise
-        // periodic wrap of odd rows and the aggregates of odd edges must give the same sums
-        // in the same order, so the same bits, on even and odd sizes, with and without
-        // wrap, on 1 and 3 threads.
-        for &(nx, ny, periodic) in &[
+        // Cost: ~50 ms. Reference: `reference_cycle`, the textbook red-black V-cycle on the
+        // natural layout (and `Level::row` for the product). The colour-split arrays, the
+        // in-place passes, the Jacobi-wise periodic wrap of odd rows, the aggregates of odd
+        // edges and the narrow levels (rows with no cell of a colour, one-row levels) must
+        // give the same sums in the same order, so the same bits, with random coefficients
+        // on every face (a swapped west/east or south/north coefficient shows), whatever the
+        // previous cycle left in the vectors (NaN here), on 1 and 3 threads.
+        for (c, &(nx, ny, periodic)) in [
             (64usize, 32usize, false),
             (63, 17, true),
             (64, 31, true),
             (37, 22, false),
-            (5, 3, true),
+            (5, 100, true),
+            (2, 300, true),
+            (200, 1, false),
+            (7, 40, true),
+            (9, 41, false),
             (130, 9, false),
-        ] {
-            let mut mg = two_phase(nx, ny, periodic);
-            let n = nx * ny;
-            let r: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
-            let want = reference_cycle(&mg, 0, &r);
-            for threads in [1, 3] {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
-                let mut z = vec![0.0; n];
-                pool.install(|| mg.apply(&r, &mut z));
-                for (k, (a, b)) in z.iter().zip(&want).enumerate() {
-                    assert_eq!(
-                        a.to_bits(),
-                        b.to_bits(),
-                        "{nx} x {ny} periodic={periodic}, {threads} threads, cell {k}: {a} != {b}"
-                    );
+        ]
+        .iter()
+        .enumerate()
+        {
+            for mut mg in [
+                two_phase(nx, ny, periodic),
+                random_faces(nx, ny, periodic, 77 + c as u64),
+            ] {
+                assert!(mg.levels.len() > 1, "{nx} x {ny}: no level is smoothed");
+                let n = nx * ny;
+                let r: Vec<f64> = (0..n).map(|i| ((i * 7919) % 101) as f64 - 50.0).collect();
+                let want = reference_cycle(&mg, 0, &r);
+                for lv in &mg.levels {
+                    let mut y = vec![0.0; lv.cells()];
+                    let x: Vec<f64> = (0..lv.cells())
+                        .map(|i| ((i * 31) % 17) as f64 - 8.0)
+                        .collect();
+                    lv.apply(&x, &mut y);
+                    for j in 0..lv.ny {
+                        lv.row(&x, j, 0, 1, |i, s| {
+                            let k = i + lv.nx * j;
+                            assert_eq!(
+                                y[k].to_bits(),
+                                (lv.diag[k] * x[k] - s).to_bits(),
+                                "apply, cell {k}"
+                            );
+                        });
+                    }
+                }
+                for threads in [1, 3] {
+                    for lv in &mut mg.levels {
+                        for col in &mut lv.col {
+                            col.x.iter_mut().for_each(|x| *x = f64::NAN);
+                            col.r.iter_mut().for_each(|x| *x = f64::NAN);
+                        }
+                    }
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap();
+                    let mut z = vec![0.0; n];
+                    pool.install(|| mg.apply(&r, &mut z));
+                    for (k, (a, b)) in z.iter().zip(&want).enumerate() {
+                        assert_eq!(
+                            a.to_bits(),
+                            b.to_bits(),
+                            "{nx} x {ny} periodic={periodic}, {threads} threads, cell {k}: {a} != {b}"
+                        );
+                    }
                 }
             }
         }

@@ -207,7 +207,7 @@ pub struct IncompleteCholesky {
 impl IncompleteCholesky {
     /// Factorises `a`; `tau` = 0 for IC(0), ≈ 0.97 for relaxed MIC(0).
     pub fn factor(&mut self, a: &Csr, tau: f64) {
-        debug_assert_eq!(a.width, 0, "a padded matrix repeats the diagonal's column");
+        assert_eq!(a.width, 0, "a padded matrix repeats the diagonal's column");
         let n = a.n;
         self.lu.clear();
         self.lu.extend_from_slice(&a.val);
