@@ -315,8 +315,10 @@ impl ViscousSolver {
             a.val[a.diag[k]] += rho / dt;
         }
         self.a = a;
-        self.lattice_u.extract(&self.a, &mut self.mg_u);
-        self.lattice_v.extract(&self.a, &mut self.mg_v);
+        // the two components' hierarchies are independent: built side by side
+        let (a, lu, lv) = (&self.a, &mut self.lattice_u, &mut self.lattice_v);
+        let (mu, mv) = (&mut self.mg_u, &mut self.mg_v);
+        rayon::join(|| lu.extract(a, mu), || lv.extract(a, mv));
     }
 
     /// Solves for (u*, v*) in place: the right-hand side ρuⁿ/Δt + ρg − ∇p from the current
@@ -451,13 +453,15 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        for (periodic_x, boundary) in [
-            (false, Boundary::NoSlip),
-            (false, Boundary::FreeSlip),
-            (true, Boundary::NoSlip),
+        for (nx, periodic_x, boundary) in [
+            (9, false, Boundary::NoSlip),
+            (9, false, Boundary::FreeSlip),
+            (9, true, Boundary::NoSlip),
+            (9, true, Boundary::FreeSlip),
+            (2, true, Boundary::NoSlip),
         ] {
             let grid = Grid {
-                nx: 9,
+                nx,
                 ny: 6,
                 dx: 0.1,
                 periodic_x,
@@ -496,7 +500,42 @@ mod tests {
                     "{periodic_x} {boundary:?} entry {p}"
                 );
             }
-            assert_eq!(s.a.width, 9, "rows padded to the interior's nine entries");
+            if nx > 2 {
+                assert_eq!(s.a.width, 9, "rows padded to the interior's nine entries");
+            }
+            // the lattices' face coefficients, each found by a search of its row as before
+            for l in [&s.lattice_u, &s.lattice_v] {
+                let (w, h, o) = (l.w, l.h, l.offset);
+                let entry = |k: usize, nb: usize| -s.a.val[s.a.pos(k, nb)];
+                for b in 0..h {
+                    for i in 0..=w {
+                        let wall = !l.periodic && (i == 0 || i == w);
+                        let want = if wall || i == w || (l.periodic && w < 2) {
+                            0.0
+                        } else {
+                            let k = o + i + w * b;
+                            let west = if i == 0 { o + w - 1 + w * b } else { k - 1 };
+                            let c = entry(k, west);
+                            if l.periodic && w == 2 {
+                                0.5 * c
+                            } else {
+                                c
+                            }
+                        };
+                        assert_eq!(
+                            l.kx[i + (w + 1) * b].to_bits(),
+                            want.to_bits(),
+                            "kx {i} {b}"
+                        );
+                    }
+                }
+                for b in 1..h {
+                    for i in 0..w {
+                        let k = o + i + w * b;
+                        assert_eq!(l.ky[i + w * b].to_bits(), entry(k, k - w).to_bits(), "ky");
+                    }
+                }
+            }
         }
     }
 
@@ -595,6 +634,8 @@ struct Lattice {
     /// the face coefficient is zero), found on the first extraction: the pattern is fixed.
     pos_x: Vec<u32>,
     pos_y: Vec<u32>,
+    /// Whether `pos_x` and `pos_y` have been found.
+    indexed: bool,
 }
 
 impl Lattice {
@@ -609,6 +650,7 @@ impl Lattice {
             extra: vec![0.0; w * h],
             pos_x: Vec::new(),
             pos_y: Vec::new(),
+            indexed: false,
         }
     }
 
@@ -618,7 +660,8 @@ impl Lattice {
     /// spectrally equivalent to the full operator, with a bound independent of η and dx.
     fn extract(&mut self, a: &Csr, mg: &mut Multigrid) {
         let (w, h, o) = (self.w, self.h, self.offset);
-        if self.pos_x.is_empty() {
+        if !self.indexed {
+            self.indexed = true;
             for b in 0..h {
                 for i in 0..=w {
                     let wall = !self.periodic && (i == 0 || i == w);
