@@ -58,8 +58,10 @@ pub struct ViscousSolver {
     /// Every term of the dissipation in [`ViscousSolver::for_each_term`]'s order, with the
     /// matrix entries it adds to: the assembly is then one pass over these, no search.
     terms: Vec<TermEntries>,
-    /// (position in the matrix values, c_p c_q) of each term's entries, term after term.
-    entries: Vec<(u32, f64)>,
+    /// (position in the matrix values, c_p c_q) of each term's entries, term after term;
+    /// c_p c_q ∈ {0, ±1, ±2, ±4} is exact in f32, which halves the map (8 bytes an entry,
+    /// about 19 MB at 500 × 200).
+    entries: Vec<(u32, f32)>,
 }
 
 /// A term's viscosity source and the range of its entries in `ViscousSolver::entries`.
@@ -150,7 +152,9 @@ impl ViscousSolver {
                 for q in 0..t.n {
                     let pos = s.a.pos(t.id[p] as usize, t.id[q] as usize);
                     // c ∈ {0, ±1, ±2}: (h c_p) c_q = h (c_p c_q) exactly
-                    entries.push((pos as u32, t.c[p] * t.c[q]));
+                    let cc = t.c[p] * t.c[q];
+                    debug_assert_eq!(f64::from(cc as f32), cc);
+                    entries.push((pos as u32, cc as f32));
                 }
             }
             terms.push(TermEntries {
@@ -302,7 +306,7 @@ impl ViscousSolver {
             let h = 2.0 * kappa * inv_dx2;
             let n = t.n as usize;
             for &(pos, cc) in &self.entries[e..e + n] {
-                a.val[pos as usize] += h * cc;
+                a.val[pos as usize] += h * f64::from(cc);
             }
             e += n;
         }
