@@ -364,12 +364,9 @@ mod tests {
             let x = k as f64;
             v.extend([x, x + 0.25, x - 0.25, x.next_up(), x.next_down()]);
         }
-        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = crate::xorshift(0x9e37_79b9_7f4a_7c15);
         for _ in 0..10_000 {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            v.push((s >> 11) as f64 / (1u64 << 53) as f64 * 2e6 - 1e6);
+            v.push(rnd() * 2e6 - 1e6);
         }
         for x in v {
             assert_eq!(floor(x), x.floor(), "floor({x:e})");

@@ -67,3 +67,16 @@ pub use error::CipError;
 pub use grid::Grid;
 pub use output::{CellFields, HeightProfile};
 pub use solver::{Cip, PhaseSeconds, PhiState, Rect, StepInfo};
+
+/// Uniform numbers in [0, 1) for the unit tests' random inputs: Marsaglia's xorshift64
+/// (J. Stat. Softw. 8 (2003), shifts 13, 7, 17), the top 53 bits of each state.
+#[cfg(test)]
+pub(crate) fn xorshift(seed: u64) -> impl FnMut() -> f64 {
+    let mut s = seed;
+    move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -49,12 +49,9 @@ use rayon::prelude::*;
 /// through its own arrays and writes them in place, reading only the other colour's x.
 #[derive(Debug, Clone, Default)]
 struct Colour {
-    /// Coefficient of the west face (x-face i), of the east face (x-face i + 1), of the
-    /// south face (y-face j) and of the north face (y-face j + 1) of each cell.
-    kw: Vec<f64>,
-    ke: Vec<f64>,
-    ks: Vec<f64>,
-    kn: Vec<f64>,
+    /// Coefficients of each cell's west (x-face i), east (x-face i + 1), south (y-face j)
+    /// and north (y-face j + 1) faces.
+    k: [Vec<f64>; 4],
     d: Vec<f64>,
     x: Vec<f64>,
     b: Vec<f64>,
@@ -65,10 +62,7 @@ impl Colour {
     fn new(n: usize) -> Self {
         let z = || vec![0.0; n];
         Self {
-            kw: z(),
-            ke: z(),
-            ks: z(),
-            kn: z(),
+            k: [z(), z(), z(), z()],
             // 1 in the unused slot at the end of a short row (odd nx), so that the whole-array
             // first pass writes 0 there, not 0 / 0
             d: vec![1.0; n],
@@ -158,6 +152,39 @@ impl Edge<'_> {
     }
 }
 
+/// The interior cells h = 1 ..= n of row j of one colour (no wall, wrap or edge row
+/// among their neighbours): their four face coefficients and the other colour's four
+/// neighbour values, as slices of n entries each, so that the loops over them have no
+/// branch and no bounds check. West of h is the other colour's entry h − 1 + i₀ of the
+/// row, east h + i₀; south and north are entry h of the rows below and above.
+struct Interior<'a> {
+    k: [&'a [f64]; 4],
+    x: [&'a [f64]; 4],
+}
+
+impl<'a> Interior<'a> {
+    #[inline]
+    fn new(k: &'a [Vec<f64>; 4], other: &'a [f64], w: usize, c: usize, j: usize, n: usize) -> Self {
+        let (i0, k0) = ((c + j) % 2, w * j + 1);
+        Self {
+            k: [0, 1, 2, 3].map(|f| &k[f][k0..][..n]),
+            x: [
+                &other[w * j + i0..][..n],
+                &other[w * j + i0 + 1..][..n],
+                &other[w * (j - 1) + 1..][..n],
+                &other[w * (j + 1) + 1..][..n],
+            ],
+        }
+    }
+
+    /// Σ k x_nb of interior cell 1 + m, in the order west, east, south, north.
+    #[inline(always)]
+    fn sum(&self, m: usize) -> f64 {
+        let ([kw, ke, ks, kn], [xw, xe, xs, xn]) = (self.k, self.x);
+        kw[m] * xw[m] + ke[m] * xe[m] + ks[m] * xs[m] + kn[m] * xn[m]
+    }
+}
+
 /// Number of cells of colour c in row j of an nx-wide level.
 #[inline]
 fn row_len(nx: usize, c: usize, j: usize) -> usize {
@@ -234,10 +261,10 @@ impl Level {
                 for h in 0..row_len(nx, c, j) {
                     let i = 2 * h + i0;
                     let k = h + w * j;
-                    col.kw[k] = self.kx[i + (nx + 1) * j];
-                    col.ke[k] = self.kx[i + 1 + (nx + 1) * j];
-                    col.ks[k] = self.ky[i + nx * j];
-                    col.kn[k] = self.ky[i + nx * (j + 1)];
+                    col.k[0][k] = self.kx[i + (nx + 1) * j];
+                    col.k[1][k] = self.kx[i + 1 + (nx + 1) * j];
+                    col.k[2][k] = self.ky[i + nx * j];
+                    col.k[3][k] = self.ky[i + nx * (j + 1)];
                     col.d[k] = self.diag[i + nx * j];
                 }
             }
@@ -388,17 +415,8 @@ impl Level {
         let (nx, ny, w) = (self.nx, self.ny, self.w);
         let [c0, c1] = &mut self.col;
         let (me, other) = if colour == 0 { (c0, &*c1) } else { (c1, &*c0) };
-        let Colour {
-            kw,
-            ke,
-            ks,
-            kn,
-            d,
-            b,
-            x,
-            ..
-        } = me;
-        let (kw, ke, ks, kn, d, b) = (&*kw, &*ke, &*ks, &*kn, &*d, &*b);
+        let Colour { k, d, b, x, .. } = me;
+        let (k, d, b) = (&*k, &*d, &*b);
         let ox = &other.x;
         let lv = LevelView {
             nx,
@@ -428,19 +446,11 @@ impl Level {
                             row[h] = (bj[h] + e.sum(row, h)) / dj[h];
                         }
                     } else {
-                        let i0 = (colour + j) % 2;
-                        let k0 = w * j + 1;
-                        let (kw, ke) = (&kw[k0..][..n], &ke[k0..][..n]);
-                        let (ks, kn) = (&ks[k0..][..n], &kn[k0..][..n]);
+                        let inner = Interior::new(k, ox, w, colour, j, n);
                         let (bj, dj) = (&bj[1..][..n], &dj[1..][..n]);
-                        let xw = &ox[w * j + i0..][..n];
-                        let xe = &ox[w * j + i0 + 1..][..n];
-                        let xs = &ox[w * (j - 1) + 1..][..n];
-                        let xn = &ox[w * (j + 1) + 1..][..n];
                         let out = &mut row[1..][..n];
-                        for k in 0..n {
-                            let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
-                            out[k] = (bj[k] + s) / dj[k];
+                        for m in 0..n {
+                            out[m] = (bj[m] + inner.sum(m)) / dj[m];
                         }
                     }
                 }
@@ -467,17 +477,8 @@ impl Level {
             } else {
                 (&mut *c1, &*c0)
             };
-            let Colour {
-                kw,
-                ke,
-                ks,
-                kn,
-                d,
-                b,
-                x,
-                r,
-            } = me;
-            let (kw, ke, ks, kn, d, b, x) = (&*kw, &*ke, &*ks, &*kn, &*d, &*b, &*x);
+            let Colour { k, d, b, x, r } = me;
+            let (k, d, b, x) = (&*k, &*d, &*b, &*x);
             let ox = &other.x;
             r.par_chunks_mut(w)
                 .enumerate()
@@ -498,19 +499,11 @@ impl Level {
                     }
                     if !edge_only {
                         let n = len - 2;
-                        let i0 = (colour + j) % 2;
-                        let k0 = w * j + 1;
-                        let (kw, ke) = (&kw[k0..][..n], &ke[k0..][..n]);
-                        let (ks, kn) = (&ks[k0..][..n], &kn[k0..][..n]);
+                        let inner = Interior::new(k, ox, w, colour, j, n);
                         let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
-                        let xw = &ox[w * j + i0..][..n];
-                        let xe = &ox[w * j + i0 + 1..][..n];
-                        let xs = &ox[w * (j - 1) + 1..][..n];
-                        let xn = &ox[w * (j + 1) + 1..][..n];
                         let out = &mut out[1..][..n];
-                        for k in 0..n {
-                            let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
-                            out[k] = bj[k] - (dj[k] * xc[k] - s);
+                        for m in 0..n {
+                            out[m] = bj[m] - (dj[m] * xc[m] - inner.sum(m));
                         }
                     }
                 });
@@ -923,13 +916,8 @@ mod tests {
     /// A hierarchy with a random coefficient on every inner face (walls zero; the periodic
     /// wrap face random), spanning 1 : 10⁴, and a pin in the top-left cell.
     fn random_faces(nx: usize, ny: usize, periodic: bool, seed: u64) -> Multigrid {
-        let mut st = seed | 1;
-        let mut rnd = || {
-            st ^= st << 13;
-            st ^= st >> 7;
-            st ^= st << 17;
-            10f64.powf(-4.0 * ((st >> 11) as f64 / (1u64 << 53) as f64))
-        };
+        let mut uniform = crate::xorshift(seed | 1);
+        let mut rnd = || 10f64.powf(-4.0 * uniform());
         let mut kx = vec![0.0; (nx + 1) * ny];
         for j in 0..ny {
             for i in 0..nx {

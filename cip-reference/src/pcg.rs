@@ -126,8 +126,8 @@ impl Csr {
     pub fn matvec(&self, x: &[f64], y: &mut [f64]) {
         match self.width {
             0 => {}
-            9 => return self.matvec_fixed::<9>(x, y),
-            w => return self.matvec_width(w, x, y),
+            9 => return self.matvec_uniform::<9>(x, y),
+            _ => return self.matvec_uniform::<0>(x, y),
         }
         y.par_chunks_mut(BLOCK)
             .enumerate()
@@ -147,30 +147,11 @@ impl Csr {
 }
 
 impl Csr {
-    /// y = A x for a matrix of `W` entries in every row.
-    fn matvec_fixed<const W: usize>(&self, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(BLOCK)
-            .enumerate()
-            .with_min_len(crate::grid::min_rows(BLOCK))
-            .for_each(|(b, ys)| {
-                let r = W * b * BLOCK..W * (b * BLOCK + ys.len());
-                let (cols, vals) = (&self.col[r.clone()], &self.val[r]);
-                for ((yi, c), v) in ys
-                    .iter_mut()
-                    .zip(cols.chunks_exact(W))
-                    .zip(vals.chunks_exact(W))
-                {
-                    let mut s = 0.0;
-                    for k in 0..W {
-                        s += v[k] * x[c[k] as usize];
-                    }
-                    *yi = s;
-                }
-            });
-    }
-
-    /// y = A x for a matrix of `w` entries in every row, `w` not one of the unrolled cases.
-    fn matvec_width(&self, w: usize, x: &[f64], y: &mut [f64]) {
+    /// y = A x for a matrix of `self.width` entries in every row; `W` > 0 states that width
+    /// at compile time (the loop over a row is then unrolled), `W` = 0 reads it at run time.
+    fn matvec_uniform<const W: usize>(&self, x: &[f64], y: &mut [f64]) {
+        let w = if W > 0 { W } else { self.width };
+        debug_assert_eq!(w, self.width);
         y.par_chunks_mut(BLOCK)
             .enumerate()
             .with_min_len(crate::grid::min_rows(BLOCK))

@@ -450,13 +450,7 @@ mod tests {
         // (row, column) in the pattern (the assembly before the term map); the same
         // contributions in the same order, so the same bits, on walls of both kinds and with
         // the periodic wrap, for random viscosities and densities.
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::xorshift(0x2545_f491_4f6c_dd1d);
         for (nx, periodic_x, boundary) in [
             (9, false, Boundary::NoSlip),
             (9, false, Boundary::FreeSlip),
