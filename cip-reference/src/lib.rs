@@ -68,6 +68,25 @@ pub use grid::Grid;
 pub use output::{CellFields, HeightProfile};
 pub use solver::{Cip, PhaseSeconds, PhiState, Rect, StepInfo};
 
+/// Runs `f` compiled for the widest instruction set this CPU has (`pulp`'s run-time dispatch:
+/// AVX2 on an x86-64 that has it, else the baseline SSE2), so that the loops inlined into it
+/// vectorise four f64 wide instead of two. The same bits on every CPU: Rust never contracts
+/// a * b + c into a fused multiply-add by itself, and each lane does the scalar operations in
+/// the scalar order. For the hot passes of the solves (the smoother, the residual, the matrix
+/// product).
+#[inline(always)]
+pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
+    struct Op<F>(F);
+    impl<R, F: FnOnce() -> R> pulp::WithSimd for Op<F> {
+        type Output = R;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> R {
+            (self.0)()
+        }
+    }
+    pulp::Arch::new().dispatch(Op(f))
+}
+
 /// Uniform numbers in [0, 1) for the unit tests' random inputs: Marsaglia's xorshift64
 /// (J. Stat. Softw. 8 (2003), shifts 13, 7, 17), the top 53 bits of each state.
 #[cfg(test)]

@@ -318,28 +318,33 @@ impl Level {
             .enumerate()
             .with_min_len(crate::grid::min_rows(nx))
             .for_each(|(j, out)| {
-                let (d, xr) = (&self.diag[nx * j..nx * (j + 1)], &x[nx * j..nx * (j + 1)]);
-                if j == 0 || j + 1 == ny || nx < 3 {
-                    self.row(x, j, 0, 1, |i, s| out[i] = d[i] * xr[i] - s);
-                    return;
-                }
-                self.row(x, j, 0, nx - 1, |i, s| out[i] = d[i] * xr[i] - s);
-                let n = nx - 2;
-                let kw = &self.kx[(nx + 1) * j + 1..][..n];
-                let ke = &self.kx[(nx + 1) * j + 2..][..n];
-                let ks = &self.ky[nx * j + 1..][..n];
-                let kn = &self.ky[nx * (j + 1) + 1..][..n];
-                let xw = &xr[..n];
-                let xe = &xr[2..][..n];
-                let xc = &xr[1..][..n];
-                let xs = &x[nx * (j - 1) + 1..][..n];
-                let xn = &x[nx * (j + 1) + 1..][..n];
-                let d = &d[1..][..n];
-                let out = &mut out[1..][..n];
-                for k in 0..n {
-                    let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
-                    out[k] = d[k] * xc[k] - s;
-                }
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let (d, xr) = (&self.diag[nx * j..nx * (j + 1)], &x[nx * j..nx * (j + 1)]);
+                        if j == 0 || j + 1 == ny || nx < 3 {
+                            self.row(x, j, 0, 1, |i, s| out[i] = d[i] * xr[i] - s);
+                            return;
+                        }
+                        self.row(x, j, 0, nx - 1, |i, s| out[i] = d[i] * xr[i] - s);
+                        let n = nx - 2;
+                        let kw = &self.kx[(nx + 1) * j + 1..][..n];
+                        let ke = &self.kx[(nx + 1) * j + 2..][..n];
+                        let ks = &self.ky[nx * j + 1..][..n];
+                        let kn = &self.ky[nx * (j + 1) + 1..][..n];
+                        let xw = &xr[..n];
+                        let xe = &xr[2..][..n];
+                        let xc = &xr[1..][..n];
+                        let xs = &x[nx * (j - 1) + 1..][..n];
+                        let xn = &x[nx * (j + 1) + 1..][..n];
+                        let d = &d[1..][..n];
+                        let out = &mut out[1..][..n];
+                        for k in 0..n {
+                            let s = kw[k] * xw[k] + ke[k] * xe[k] + ks[k] * xs[k] + kn[k] * xn[k];
+                            out[k] = d[k] * xc[k] - s;
+                        }
+                    },
+                )
             });
     }
 
@@ -353,15 +358,22 @@ impl Level {
             .enumerate()
             .with_min_len(crate::grid::min_rows(w))
             .for_each(|(j, (b0, b1))| {
-                let (even, odd) = if j % 2 == 0 { (b0, b1) } else { (b1, b0) };
-                let rr = &r[nx * j..nx * (j + 1)];
-                for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(rr.chunks_exact(2)) {
-                    *e = pair[0];
-                    *o = pair[1];
-                }
-                if nx % 2 == 1 {
-                    even[nx / 2] = rr[nx - 1];
-                }
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let (even, odd) = if j % 2 == 0 { (b0, b1) } else { (b1, b0) };
+                        let rr = &r[nx * j..nx * (j + 1)];
+                        for ((e, o), pair) in
+                            even.iter_mut().zip(odd.iter_mut()).zip(rr.chunks_exact(2))
+                        {
+                            *e = pair[0];
+                            *o = pair[1];
+                        }
+                        if nx % 2 == 1 {
+                            even[nx / 2] = rr[nx - 1];
+                        }
+                    },
+                )
             });
     }
 
@@ -372,18 +384,23 @@ impl Level {
             .enumerate()
             .with_min_len(crate::grid::min_rows(nx))
             .for_each(|(j, row)| {
-                let (x0, x1) = (
-                    &self.col[0].x[w * j..w * (j + 1)],
-                    &self.col[1].x[w * j..w * (j + 1)],
-                );
-                let (even, odd) = if j % 2 == 0 { (x0, x1) } else { (x1, x0) };
-                for (pair, (e, o)) in row.chunks_exact_mut(2).zip(even.iter().zip(odd)) {
-                    pair[0] = *e;
-                    pair[1] = *o;
-                }
-                if nx % 2 == 1 {
-                    row[nx - 1] = even[nx / 2];
-                }
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let (x0, x1) = (
+                            &self.col[0].x[w * j..w * (j + 1)],
+                            &self.col[1].x[w * j..w * (j + 1)],
+                        );
+                        let (even, odd) = if j % 2 == 0 { (x0, x1) } else { (x1, x0) };
+                        for (pair, (e, o)) in row.chunks_exact_mut(2).zip(even.iter().zip(odd)) {
+                            pair[0] = *e;
+                            pair[1] = *o;
+                        }
+                        if nx % 2 == 1 {
+                            row[nx - 1] = even[nx / 2];
+                        }
+                    },
+                )
             });
     }
 
@@ -430,32 +447,37 @@ impl Level {
             .enumerate()
             .with_min_len(crate::grid::min_rows(w))
             .for_each(|(j, row)| {
-                let len = row_len(nx, colour, j);
-                if len == 0 {
-                    return;
-                }
-                let e = lv.edge(ox, colour, j);
-                let r = w * j..w * j + len;
-                let (bj, dj) = (&b[r.clone()], &d[r.clone()]);
-                let first = (bj[0] + e.sum(row, 0)) / dj[0];
-                let last = (bj[len - 1] + e.sum(row, len - 1)) / dj[len - 1];
-                if len > 2 {
-                    let n = len - 2;
-                    if j == 0 || j + 1 == ny {
-                        for h in 1..=n {
-                            row[h] = (bj[h] + e.sum(row, h)) / dj[h];
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let len = row_len(nx, colour, j);
+                        if len == 0 {
+                            return;
                         }
-                    } else {
-                        let inner = Interior::new(k, ox, w, colour, j, n);
-                        let (bj, dj) = (&bj[1..][..n], &dj[1..][..n]);
-                        let out = &mut row[1..][..n];
-                        for m in 0..n {
-                            out[m] = (bj[m] + inner.sum(m)) / dj[m];
+                        let e = lv.edge(ox, colour, j);
+                        let r = w * j..w * j + len;
+                        let (bj, dj) = (&b[r.clone()], &d[r.clone()]);
+                        let first = (bj[0] + e.sum(row, 0)) / dj[0];
+                        let last = (bj[len - 1] + e.sum(row, len - 1)) / dj[len - 1];
+                        if len > 2 {
+                            let n = len - 2;
+                            if j == 0 || j + 1 == ny {
+                                for h in 1..=n {
+                                    row[h] = (bj[h] + e.sum(row, h)) / dj[h];
+                                }
+                            } else {
+                                let inner = Interior::new(k, ox, w, colour, j, n);
+                                let (bj, dj) = (&bj[1..][..n], &dj[1..][..n]);
+                                let out = &mut row[1..][..n];
+                                for m in 0..n {
+                                    out[m] = (bj[m] + inner.sum(m)) / dj[m];
+                                }
+                            }
                         }
-                    }
-                }
-                row[0] = first;
-                row[len - 1] = last;
+                        row[0] = first;
+                        row[len - 1] = last;
+                    },
+                )
             });
     }
 
@@ -484,28 +506,33 @@ impl Level {
                 .enumerate()
                 .with_min_len(crate::grid::min_rows(w))
                 .for_each(|(j, out)| {
-                    let len = row_len(nx, colour, j);
-                    if len == 0 {
-                        return;
-                    }
-                    let e = lv.edge(ox, colour, j);
-                    let rg = w * j..w * j + len;
-                    let (bj, dj, xj) = (&b[rg.clone()], &d[rg.clone()], &x[rg]);
-                    let edge_only = j == 0 || j + 1 == ny || len < 3;
-                    for h in 0..len {
-                        if edge_only || h == 0 || h + 1 == len {
-                            out[h] = bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
-                        }
-                    }
-                    if !edge_only {
-                        let n = len - 2;
-                        let inner = Interior::new(k, ox, w, colour, j, n);
-                        let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
-                        let out = &mut out[1..][..n];
-                        for m in 0..n {
-                            out[m] = bj[m] - (dj[m] * xc[m] - inner.sum(m));
-                        }
-                    }
+                    crate::wide(
+                        #[inline(always)]
+                        || {
+                            let len = row_len(nx, colour, j);
+                            if len == 0 {
+                                return;
+                            }
+                            let e = lv.edge(ox, colour, j);
+                            let rg = w * j..w * j + len;
+                            let (bj, dj, xj) = (&b[rg.clone()], &d[rg.clone()], &x[rg]);
+                            let edge_only = j == 0 || j + 1 == ny || len < 3;
+                            for h in 0..len {
+                                if edge_only || h == 0 || h + 1 == len {
+                                    out[h] = bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
+                                }
+                            }
+                            if !edge_only {
+                                let n = len - 2;
+                                let inner = Interior::new(k, ox, w, colour, j, n);
+                                let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
+                                let out = &mut out[1..][..n];
+                                for m in 0..n {
+                                    out[m] = bj[m] - (dj[m] * xc[m] - inner.sum(m));
+                                }
+                            }
+                        },
+                    )
                 });
         }
     }
@@ -523,37 +550,42 @@ impl Level {
             .enumerate()
             .with_min_len(crate::grid::min_rows(cw))
             .for_each(|(jj, (b0, b1))| {
-                let (j, two_rows) = (2 * jj, 2 * jj + 1 < fny);
-                let (ra0, ra1) = (&r0[fw * j..fw * (j + 1)], &r1[fw * j..fw * (j + 1)]);
-                let (rb0, rb1) = if two_rows {
-                    (
-                        &r0[fw * (j + 1)..fw * (j + 2)],
-                        &r1[fw * (j + 1)..fw * (j + 2)],
-                    )
-                } else {
-                    (ra0, ra1)
-                };
-                // coarse row jj: even I in colour jj % 2, odd I in the other
-                let (even, odd) = if jj % 2 == 0 { (b0, b1) } else { (b1, b0) };
-                for ii in 0..cnx {
-                    let full = 2 * ii + 1 < fnx;
-                    let mut s = 0.0;
-                    s += ra0[ii];
-                    if full {
-                        s += ra1[ii];
-                    }
-                    if two_rows {
-                        s += rb1[ii];
-                        if full {
-                            s += rb0[ii];
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let (j, two_rows) = (2 * jj, 2 * jj + 1 < fny);
+                        let (ra0, ra1) = (&r0[fw * j..fw * (j + 1)], &r1[fw * j..fw * (j + 1)]);
+                        let (rb0, rb1) = if two_rows {
+                            (
+                                &r0[fw * (j + 1)..fw * (j + 2)],
+                                &r1[fw * (j + 1)..fw * (j + 2)],
+                            )
+                        } else {
+                            (ra0, ra1)
+                        };
+                        // coarse row jj: even I in colour jj % 2, odd I in the other
+                        let (even, odd) = if jj % 2 == 0 { (b0, b1) } else { (b1, b0) };
+                        for ii in 0..cnx {
+                            let full = 2 * ii + 1 < fnx;
+                            let mut s = 0.0;
+                            s += ra0[ii];
+                            if full {
+                                s += ra1[ii];
+                            }
+                            if two_rows {
+                                s += rb1[ii];
+                                if full {
+                                    s += rb0[ii];
+                                }
+                            }
+                            if ii % 2 == 0 {
+                                even[ii / 2] = s;
+                            } else {
+                                odd[ii / 2] = s;
+                            }
                         }
-                    }
-                    if ii % 2 == 0 {
-                        even[ii / 2] = s;
-                    } else {
-                        odd[ii / 2] = s;
-                    }
-                }
+                    },
+                )
             });
     }
 
@@ -569,22 +601,27 @@ impl Level {
                 .enumerate()
                 .with_min_len(crate::grid::min_rows(w))
                 .for_each(|(j, row)| {
-                    let jj = j / 2;
-                    let (x0, x1) = (
-                        &coarse.col[0].x[cw * jj..cw * (jj + 1)],
-                        &coarse.col[1].x[cw * jj..cw * (jj + 1)],
-                    );
-                    let (even, odd) = if jj % 2 == 0 { (x0, x1) } else { (x1, x0) };
-                    let len = row_len(nx, c, j);
-                    let row = &mut row[..len];
-                    let mut pairs = row.chunks_exact_mut(2);
-                    for (pair, (e, o)) in (&mut pairs).zip(even.iter().zip(odd)) {
-                        pair[0] += COARSE_CORRECTION * e;
-                        pair[1] += COARSE_CORRECTION * o;
-                    }
-                    if let [x] = pairs.into_remainder() {
-                        *x += COARSE_CORRECTION * even[len / 2];
-                    }
+                    crate::wide(
+                        #[inline(always)]
+                        || {
+                            let jj = j / 2;
+                            let (x0, x1) = (
+                                &coarse.col[0].x[cw * jj..cw * (jj + 1)],
+                                &coarse.col[1].x[cw * jj..cw * (jj + 1)],
+                            );
+                            let (even, odd) = if jj % 2 == 0 { (x0, x1) } else { (x1, x0) };
+                            let len = row_len(nx, c, j);
+                            let row = &mut row[..len];
+                            let mut pairs = row.chunks_exact_mut(2);
+                            for (pair, (e, o)) in (&mut pairs).zip(even.iter().zip(odd)) {
+                                pair[0] += COARSE_CORRECTION * e;
+                                pair[1] += COARSE_CORRECTION * o;
+                            }
+                            if let [x] = pairs.into_remainder() {
+                                *x += COARSE_CORRECTION * even[len / 2];
+                            }
+                        },
+                    )
                 });
         }
     }

@@ -133,15 +133,20 @@ impl Csr {
             .enumerate()
             .with_min_len(crate::grid::min_rows(BLOCK))
             .for_each(|(b, ys)| {
-                let r0 = b * BLOCK;
-                for (k, yi) in ys.iter_mut().enumerate() {
-                    let i = r0 + k;
-                    let mut s = 0.0;
-                    for p in self.row_ptr[i]..self.row_ptr[i + 1] {
-                        s += self.val[p] * x[self.col[p] as usize];
-                    }
-                    *yi = s;
-                }
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let r0 = b * BLOCK;
+                        for (k, yi) in ys.iter_mut().enumerate() {
+                            let i = r0 + k;
+                            let mut s = 0.0;
+                            for p in self.row_ptr[i]..self.row_ptr[i + 1] {
+                                s += self.val[p] * x[self.col[p] as usize];
+                            }
+                            *yi = s;
+                        }
+                    },
+                )
             });
     }
 }
@@ -156,19 +161,24 @@ impl Csr {
             .enumerate()
             .with_min_len(crate::grid::min_rows(BLOCK))
             .for_each(|(b, ys)| {
-                let r = w * b * BLOCK..w * (b * BLOCK + ys.len());
-                let (cols, vals) = (&self.col[r.clone()], &self.val[r]);
-                for ((yi, c), v) in ys
-                    .iter_mut()
-                    .zip(cols.chunks_exact(w))
-                    .zip(vals.chunks_exact(w))
-                {
-                    let mut s = 0.0;
-                    for (c, v) in c.iter().zip(v) {
-                        s += v * x[*c as usize];
-                    }
-                    *yi = s;
-                }
+                crate::wide(
+                    #[inline(always)]
+                    || {
+                        let r = w * b * BLOCK..w * (b * BLOCK + ys.len());
+                        let (cols, vals) = (&self.col[r.clone()], &self.val[r]);
+                        for ((yi, c), v) in ys
+                            .iter_mut()
+                            .zip(cols.chunks_exact(w))
+                            .zip(vals.chunks_exact(w))
+                        {
+                            let mut s = 0.0;
+                            for (c, v) in c.iter().zip(v) {
+                                s += v * x[*c as usize];
+                            }
+                            *yi = s;
+                        }
+                    },
+                )
             });
     }
 }
@@ -327,7 +337,7 @@ pub fn dot(a: &[f64], b: &[f64], partial: &mut Vec<f64>) -> f64 {
         partial
             .par_iter_mut()
             .enumerate()
-            .for_each(|(k, s)| *s = block(k));
+            .for_each(|(k, s)| *s = crate::wide(|| block(k)));
     } else if nb == 1 {
         partial[0] = block(0);
     }
@@ -351,13 +361,18 @@ fn update_and_norm(
         .zip(x.par_chunks_mut(BLOCK))
         .zip(p.par_chunks(BLOCK).zip(q.par_chunks(BLOCK)))
         .for_each(|(((s, r), x), (p, q))| {
-            for (x, p) in x.iter_mut().zip(p) {
-                *x += alpha * p;
-            }
-            for (r, q) in r.iter_mut().zip(q) {
-                *r -= alpha * q;
-            }
-            *s = block_dot(r, r);
+            crate::wide(
+                #[inline(always)]
+                || {
+                    for (x, p) in x.iter_mut().zip(p) {
+                        *x += alpha * p;
+                    }
+                    for (r, q) in r.iter_mut().zip(q) {
+                        *r -= alpha * q;
+                    }
+                    *s = block_dot(r, r);
+                },
+            )
         });
     partial.iter().sum()
 }
