@@ -214,6 +214,20 @@ impl Level {
         self.nx * self.ny
     }
 
+    /// Bytes [`Level::apply`] reads and writes, each array once: kx, ky, the diagonal and x
+    /// read, y written. A traffic model for the bench's memory-rate figures.
+    pub fn apply_bytes(&self) -> f64 {
+        (8 * (self.kx.len() + self.ky.len() + self.diag.len() + 2 * self.cells())) as f64
+    }
+
+    /// Bytes of this level's colour arrays (four face coefficients, d, x, b, r per colour).
+    fn colour_bytes(&self) -> f64 {
+        self.col
+            .iter()
+            .map(|c| 8 * (c.k.iter().map(Vec::len).sum::<usize>() + 4 * c.d.len()))
+            .sum::<usize>() as f64
+    }
+
     /// Copies the operator (coefficients and diagonal) of `other` into `self`, reusing the
     /// storage; enough for [`Level::apply`], not for a cycle.
     pub fn copy_operator_from(&mut self, other: &Level) {
@@ -798,6 +812,43 @@ impl Multigrid {
         self.coarse.factor(&self.levels[last]);
     }
 
+    /// Bytes one V-cycle ([`Multigrid::apply`]) reads and writes, each pass over an array
+    /// counted in full (as if none of it came from the caches): a traffic model for the
+    /// bench's memory-rate figures, from the passes [`Multigrid::cycle`] makes. In f64
+    /// entries per cell n of a level above the coarsest:
+    /// - the first pass from x = 0, over colour 0 (b, d read, x written): 3 / 2;
+    /// - each further colour pass (four face coefficients, d, b and the other colour's x read,
+    ///   x written, over half the cells), 2 SWEEPS − 1 before the coarse correction and
+    ///   2 SWEEPS after: 4 (4 SWEEPS − 1);
+    /// - the residual (k, d, b, x, the other colour's x read, r written, both colours): 9;
+    /// - the restriction (r read, the coarse b written): 1 + 1/4; the prolongation (fine x
+    ///   read and written, coarse x read): 2 + 1/4.
+    ///
+    /// That is 42 entries, 336 bytes, per cell at SWEEPS = 2. The finest level adds the
+    /// scatter of r and the gather of z (r and b, x and z: 4 per cell), the coarsest its dense
+    /// solve (the factor read twice, forward and back, and b and x).
+    pub fn cycle_bytes(&self) -> f64 {
+        let last = self.levels.len() - 1;
+        let per_level = 1.5 + 4.0 * (4 * SWEEPS - 1) as f64 + 9.0 + 1.25 + 2.25;
+        let mut entries = 4.0 * self.levels[0].cells() as f64;
+        for (l, lv) in self.levels.iter().enumerate() {
+            let n = lv.cells() as f64;
+            entries += if l == last {
+                n * n + 4.0 * n
+            } else {
+                per_level * n
+            };
+        }
+        8.0 * entries
+    }
+
+    /// Bytes of the arrays a V-cycle touches, each once: the colour arrays of every level
+    /// and the coarsest factor. The working set the bench sizes its memory-rate reference by.
+    pub fn storage_bytes(&self) -> f64 {
+        let n = self.levels.last().map_or(0, Level::cells) as f64;
+        self.levels.iter().map(Level::colour_bytes).sum::<f64>() + 8.0 * n * n
+    }
+
     /// z = M⁻¹ r: one V-cycle from z = 0.
     pub fn apply(&mut self, r: &[f64], z: &mut [f64]) {
         if self.levels[0].cells() == 0 {
@@ -1085,5 +1136,25 @@ mod tests {
             assert!(info.converged && err < 1e-4, "{info:?} {err}");
             assert!(info.iterations < 40, "{} iterations", info.iterations);
         }
+    }
+
+    #[test]
+    fn the_traffic_model_counts_the_cycle_passes() {
+        // Cost: < 1 ms. Reference: the pass list of `cycle_bytes`'s doc comment, counted here
+        // by hand for SWEEPS = 2 on a 16 × 16 grid (levels 16 × 16 and the 8 × 8 coarsest):
+        // the finest 4 + 42 f64 per cell, the coarsest's dense solve n² + 4 n; and the colour
+        // arrays, 2 colours × (4 faces + d, x, b, r) × 8 × 16 cells per level.
+        assert_eq!(SWEEPS, 2, "the hand count below is for two sweeps");
+        let mg = Multigrid::new(16, 16, false);
+        assert_eq!(mg.levels.len(), 2);
+        let (n0, n1) = (256.0, 64.0);
+        assert_eq!(
+            mg.cycle_bytes(),
+            8.0 * ((4.0 + 42.0) * n0 + n1 * n1 + 4.0 * n1)
+        );
+        let colour = |n: f64| 8.0 * 8.0 * n;
+        assert_eq!(mg.storage_bytes(), colour(n0) + colour(n1) + 8.0 * n1 * n1);
+        // A level's product: kx (17 × 16), ky (16 × 17), the diagonal, x and y.
+        assert_eq!(mg.levels[0].apply_bytes(), 8.0 * (272.0 + 272.0 + 3.0 * n0));
     }
 }

@@ -152,6 +152,26 @@ impl Csr {
 }
 
 impl Csr {
+    /// Bytes one product [`Csr::matvec`] reads and writes: each stored entry's value (8) and
+    /// column (4), the row pointers unless the rows have one width, x read once (its
+    /// entries' reuse by neighbouring rows served from the caches) and y written. A traffic
+    /// model for the bench's memory-rate figures.
+    pub fn matvec_bytes(&self) -> f64 {
+        let ptr = if self.width > 0 { 0 } else { 8 * (self.n + 1) };
+        (12 * self.val.len() + ptr + 16 * self.n) as f64
+    }
+
+    /// Bytes of the stored matrix a product reads (values, columns, and the row pointers
+    /// unless the rows have one width).
+    pub fn storage_bytes(&self) -> f64 {
+        let ptr = if self.width > 0 {
+            0
+        } else {
+            8 * self.row_ptr.len()
+        };
+        (12 * self.val.len() + ptr) as f64
+    }
+
     /// y = A x for a matrix of `self.width` entries in every row; `W` > 0 states that width
     /// at compile time (the loop over a row is then unrolled), `W` = 0 reads it at run time.
     fn matvec_uniform<const W: usize>(&self, x: &[f64], y: &mut [f64]) {
@@ -323,6 +343,38 @@ fn block_dot(a: &[f64], b: &[f64]) -> f64 {
     }
     (((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]))) + tail
 }
+
+/// What one CG iteration of a solve reads and writes, by the traffic models of
+/// [`Csr::matvec_bytes`], `Level::apply_bytes`, `Multigrid::cycle_bytes` and
+/// [`CG_VECTOR_PASSES`] (each pass over an array counted in full, as if none of it came from
+/// the caches), and the bytes of the arrays it touches: for the bench's memory-rate figures.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct IterationBytes {
+    /// Bytes read and written per iteration.
+    pub moved: f64,
+    /// Bytes of the arrays the iteration touches, each counted once (its working set).
+    pub working_set: f64,
+}
+
+impl IterationBytes {
+    /// An iteration of CG on n unknowns with an operator and a preconditioner of the given
+    /// traffic (`moved`) and storage: the CG's own vector passes and its five vectors (x, r,
+    /// z, p, q) added.
+    pub fn cg(n: usize, operator: [f64; 2], preconditioner: [f64; 2]) -> Self {
+        let v = (8 * n) as f64;
+        Self {
+            moved: operator[0] + preconditioner[0] + CG_VECTOR_PASSES as f64 * v,
+            working_set: operator[1] + preconditioner[1] + 5.0 * v,
+        }
+    }
+}
+
+/// Passes over an n-entry f64 vector that one iteration of [`pcg_with`] makes besides the
+/// operator's product and the preconditioner (which count their own x read and y written):
+/// p·q (2 read), the update x += α p, r −= α q with r·r (x, p, r, q read, x, r written: 6),
+/// r·z (2 read) and p = z + β p (z, p read, p written: 3). A traffic model for the bench's
+/// memory-rate figures.
+pub const CG_VECTOR_PASSES: usize = 13;
 
 /// Σ a_i b_i over fixed blocks of [`BLOCK`] entries (in parallel when there are several),
 /// block sums added serially in order: the same bits on any thread count.

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 
 use crate::grid::Grid;
 use crate::multigrid::{Level, Multigrid};
-use crate::pcg::{dot, pcg_with, Operator, PcgWork, Preconditioner, SolveInfo};
+use crate::pcg::{dot, pcg_with, IterationBytes, Operator, PcgWork, Preconditioner, SolveInfo};
 
 /// The densities on the faces: ρ(φ_f) = φ_f ρ_m + (1 − φ_f) ρ_a with φ_f the mean of the two
 /// cells' φ (clamped to [0, 1]); on a wall face the cell's own φ.
@@ -138,6 +138,17 @@ impl Preconditioner for MgPreconditioner<'_> {
 }
 
 impl PressureSolver {
+    /// The traffic of one CG iteration: the product with the fine operator, one V-cycle,
+    /// the CG's vector passes (the fine operator's storage is what its product reads).
+    pub fn iteration_bytes(&self) -> IterationBytes {
+        let f = &self.fine;
+        IterationBytes::cg(
+            f.cells(),
+            [f.apply_bytes(), f.apply_bytes() - (16 * f.cells()) as f64],
+            [self.mg.cycle_bytes(), self.mg.storage_bytes()],
+        )
+    }
+
     /// The hierarchy for `grid`.
     pub fn new(grid: &Grid) -> Self {
         Self {

@@ -37,6 +37,7 @@ use crate::config::CipConfig;
 use crate::csl2::{Csl2, Csl2Scratch};
 use crate::error::CipError;
 use crate::grid::{Grid, MacVelocity};
+use crate::pcg::IterationBytes;
 use crate::pressure::{add_gradient, face_density, PressureSolver};
 use crate::viscous::ViscousSolver;
 
@@ -425,6 +426,14 @@ impl Cip {
         self.work = Some(w);
         info.ok_or_error("pressure", 0, self.config.pressure_tol)?;
         Ok(())
+    }
+
+    /// The traffic model of one pressure and one viscous CG iteration (a cost model for
+    /// `harness bench`), from the solvers' arrays; None before the first step of this value
+    /// (a state read from a checkpoint has no work space yet).
+    pub fn iteration_bytes(&self) -> Option<[IterationBytes; 2]> {
+        let w = self.work.as_ref()?;
+        Some([w.pres.iteration_bytes(), w.visc.iteration_bytes()])
     }
 
     /// The advective time step min(dt_max, cfl Δx / max(|u|, |v|)) (s).

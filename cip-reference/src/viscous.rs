@@ -30,7 +30,7 @@
 
 use crate::grid::Grid;
 use crate::multigrid::Multigrid;
-use crate::pcg::{dot, pcg_with, Csr, PcgWork, Preconditioner, SolveInfo};
+use crate::pcg::{dot, pcg_with, Csr, IterationBytes, PcgWork, Preconditioner, SolveInfo};
 
 const NONE: u32 = u32::MAX;
 
@@ -103,6 +103,20 @@ impl Term {
 }
 
 impl ViscousSolver {
+    /// The traffic of one CG iteration: the product with the matrix, one V-cycle on each
+    /// velocity component's lattice, the CG's vector passes.
+    pub fn iteration_bytes(&self) -> IterationBytes {
+        let (u, v) = (&self.mg_u, &self.mg_v);
+        IterationBytes::cg(
+            self.a.n,
+            [self.a.matvec_bytes(), self.a.storage_bytes()],
+            [
+                u.cycle_bytes() + v.cycle_bytes(),
+                u.storage_bytes() + v.storage_bytes(),
+            ],
+        )
+    }
+
     /// The unknown numbering and matrix pattern of `grid`.
     pub fn new(grid: &Grid) -> Self {
         let (nx, ny) = (grid.nx, grid.ny);

@@ -12,7 +12,9 @@
 //! against the 1-thread row, the neighbour-search share of the DEM time (the rebuilds,
 //! `NeighborList::search_seconds`; the rebuild check runs inside the first integration pass and
 //! is not in it), the CIP's mean pressure and viscous iterations per step, where a CIP step's
-//! time goes phase by phase (`cip_reference::PhaseSeconds`, in the notes), the process's peak resident memory after the workload (`VmHWM`: monotone over the
+//! time goes phase by phase (`cip_reference::PhaseSeconds`, in the notes) and the solves' memory
+//! traffic per iteration (`Cip::iteration_bytes`) against the machine's STREAM-triad rate for a
+//! working set of the same size, the process's peak resident memory after the workload (`VmHWM`: monotone over the
 //! invocation, so a workload's own peak is at most that) and the 1-minute load average before and
 //! after (marked "loaded" when it starts above 0.5 per core; the 1-minute average includes the
 //! benchmark's own previous rows, so the mark is conservative).
@@ -571,8 +573,14 @@ fn cip_rows(
             .context("thread pool")?;
         let mut cip = base.clone();
         let l0 = load_average();
-        type Timed = (f64, usize, usize, cip_reference::PhaseSeconds);
-        let (wall, pit, vit, phases) = pool.install(|| -> anyhow::Result<Timed> {
+        type Timed = (
+            f64,
+            usize,
+            usize,
+            cip_reference::PhaseSeconds,
+            Option<Traffic>,
+        );
+        let (wall, pit, vit, phases, traffic) = pool.install(|| -> anyhow::Result<Timed> {
             for _ in 0..2 {
                 cip.step()?; // warm-up
             }
@@ -585,7 +593,14 @@ fn cip_rows(
                 v += s.viscous_iterations;
                 ph.add(&s.seconds);
             }
-            Ok((start.elapsed().as_secs_f64(), p, v, ph))
+            let wall = start.elapsed().as_secs_f64();
+            // The solves' traffic model, and the machine's streaming rate for a working set
+            // of each solve's size, on this pool (after the timing, so that it cannot slow it).
+            let traffic = cip.iteration_bytes().map(|bytes| Traffic {
+                bytes,
+                rate: bytes.map(|b| triad_rate(b.working_set)),
+            });
+            Ok((wall, p, v, ph, traffic))
         })?;
         notes.push(cip_split(
             label,
@@ -596,6 +611,7 @@ fn cip_rows(
             pit,
             vit,
             base.config(),
+            traffic.as_ref(),
         ));
         let rate = cells as f64 * steps as f64 / wall;
         let eff = single.map_or(1.0, |r1| rate / (r1 * t as f64));
@@ -616,8 +632,51 @@ fn cip_rows(
     Ok(())
 }
 
+/// One CIP workload's solve traffic: the model's bytes per pressure and viscous iteration
+/// (`Cip::iteration_bytes`) and the triad rate for each one's working set (bytes/s).
+struct Traffic {
+    bytes: [cip_reference::pcg::IterationBytes; 2],
+    rate: [f64; 2],
+}
+
+/// The machine's streaming rate for a working set of `bytes` (bytes per second), on the
+/// current thread pool: the STREAM triad a = b + s c (McCalpin, IEEE TCCA Newsletter 1995)
+/// over three arrays of bytes / 3, each pass counted as three arrays moved (two read, one
+/// written; the write-allocate read not counted, as STREAM and the CIP's traffic model count
+/// it), the best of 5 rounds of at least 0.1 s. Below the last-level cache's size it is the
+/// cache's rate, not memory's, as for a solve whose arrays fit there.
+fn triad_rate(bytes: f64) -> f64 {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 13;
+    let n = ((bytes / 24.0) as usize).max(CHUNK);
+    let (b, c) = (vec![1.0f64; n], vec![2.0f64; n]);
+    let mut a = vec![0.0f64; n];
+    let mut best = 0.0f64;
+    for round in 0..5 {
+        let s = 1.0 + round as f64 * 1e-3;
+        let start = Instant::now();
+        let mut passes = 0usize;
+        while passes == 0 || start.elapsed().as_secs_f64() < 0.1 {
+            a.par_chunks_mut(CHUNK)
+                .zip(b.par_chunks(CHUNK).zip(c.par_chunks(CHUNK)))
+                .for_each(|(a, (b, c))| {
+                    for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+                        *a = b + s * c;
+                    }
+                });
+            passes += 1;
+        }
+        let t = start.elapsed().as_secs_f64();
+        best = best.max((24 * n * passes) as f64 / t);
+    }
+    std::hint::black_box(&a);
+    best
+}
+
 /// Where the time of a CIP workload's steps goes, phase by phase, and what the 2 × 10⁶
-/// cell-steps/s target of issue 9 would leave per step.
+/// cell-steps/s target of issue 9 would leave per step; with the traffic model, the rate at
+/// which each solve's iterations move their bytes against the machine's triad rate for the
+/// same working set, and the least time the two solves could take at that rate.
 fn cip_split(
     label: &str,
     threads: usize,
@@ -627,13 +686,14 @@ fn cip_split(
     pressure_iterations: usize,
     viscous_iterations: usize,
     config: &cip_reference::CipConfig,
+    traffic: Option<&Traffic>,
 ) -> String {
     let total = ph.total().max(f64::MIN_POSITIVE);
     let per_step = total / steps as f64;
     let share = |s: f64| 100.0 * s / total;
     let per_iter = |s: f64, it: usize| 1e3 * s / it.max(1) as f64;
     let target = 1e3 * cells as f64 / 2.0e6;
-    format!(
+    let head = format!(
         "{label}, {threads} thread(s): a step takes {:.0} ms — properties {:.0} %, viscous solve {:.0} % ({:.1} CG iterations per step, {:.2} ms each), pressure solve {:.0} % ({:.1} iterations, {:.2} ms each), advection {:.0} %, checks {:.0} %. 2 × 10⁶ cell-steps/s would allow {target:.0} ms per step; the two solves alone take {:.0} ms, so at these iteration counts (relative tolerances: pressure {:.0e}, viscous {:.0e}) each solve iteration would have to be {:.1}× faster with everything else free. An iteration is one multigrid V-cycle per velocity component (viscous) or one (pressure), one product with the matrix and three dot products: memory-bound passes over the grid's arrays.",
         1e3 * per_step,
         share(ph.properties),
@@ -649,6 +709,35 @@ fn cip_split(
         config.pressure_tol,
         config.viscous_tol,
         1e3 * (ph.viscous + ph.pressure) / steps as f64 / target,
+    );
+    let Some(tr) = traffic else {
+        return head;
+    };
+    let [bp, bv] = tr.bytes;
+    let [rp, rv] = tr.rate;
+    let its = [pressure_iterations, viscous_iterations].map(|i| i as f64 / steps as f64);
+    // Seconds per iteration as the phase timers give them: the step's assembly and the
+    // hierarchy's set-up are in them, so the rates below are lower estimates.
+    let secs = [
+        ph.pressure / pressure_iterations.max(1) as f64,
+        ph.viscous / viscous_iterations.max(1) as f64,
+    ];
+    let bound = 1e3 * (its[0] * bp.moved / rp + its[1] * bv.moved / rv);
+    let other = 1e3 * (total - ph.viscous - ph.pressure) / steps as f64;
+    format!(
+        "{head} Memory traffic (the model of `cip_reference::pcg::IterationBytes`: every pass over an array counted in full): a viscous iteration moves {:.0} MB over a working set of {:.0} MB, {:.1} GB/s at the time per iteration above (its share of the assembly included, so a lower estimate), against a triad over that working set on {threads} thread(s) of {:.1} GB/s ({:.0} %); a pressure iteration moves {:.0} MB over {:.0} MB, {:.1} GB/s against {:.1} GB/s ({:.0} %). At the triad rates the two solves would take at least {bound:.0} ms per step at these iteration counts; with the other phases as measured ({other:.0} ms) a step would take at least {:.0} ms, {:.1}× the {target:.0} ms the target allows. Past the streaming rate the solves need fewer iterations (a looser tolerance, a stronger preconditioner) or fewer bytes per iteration (a matrix-free viscous operator, f32 in the preconditioner), not faster arithmetic.",
+        bv.moved / 1e6,
+        bv.working_set / 1e6,
+        bv.moved / secs[1] / 1e9,
+        rv / 1e9,
+        100.0 * bv.moved / secs[1] / rv,
+        bp.moved / 1e6,
+        bp.working_set / 1e6,
+        bp.moved / secs[0] / 1e9,
+        rp / 1e9,
+        100.0 * bp.moved / secs[0] / rp,
+        bound + other,
+        (bound + other) / target,
     )
 }
 
