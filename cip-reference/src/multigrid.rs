@@ -531,12 +531,13 @@ impl Level {
                             let rg = w * j..w * j + len;
                             let (bj, dj, xj) = (&b[rg.clone()], &d[rg.clone()], &x[rg]);
                             let edge_only = j == 0 || j + 1 == ny || len < 3;
-                            for h in 0..len {
-                                if edge_only || h == 0 || h + 1 == len {
-                                    out[h] = bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
+                            let general = |h: usize| bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
+                            if edge_only {
+                                for h in 0..len {
+                                    out[h] = general(h);
                                 }
-                            }
-                            if !edge_only {
+                            } else {
+                                (out[0], out[len - 1]) = (general(0), general(len - 1));
                                 let n = len - 2;
                                 let inner = Interior::new(k, ox, w, colour, j, n);
                                 let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
