@@ -73,9 +73,9 @@ pub use solver::{Cip, PhaseSeconds, PhiState, Rect, StepInfo};
 /// vectorise four f64 wide instead of two. The same bits on every CPU: Rust never contracts
 /// a * b + c into a fused multiply-add by itself, and each lane does the scalar operations in
 /// the scalar order. For the hot passes of the solves (the smoother, the residual, the matrix
-/// product).
+/// product), and the harness's memory-rate reference. The CPU is asked once per process.
 #[inline(always)]
-pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
+pub fn wide<R>(f: impl FnOnce() -> R) -> R {
     struct Op<F>(F);
     impl<R, F: FnOnce() -> R> pulp::WithSimd for Op<F> {
         type Output = R;
@@ -84,7 +84,8 @@ pub(crate) fn wide<R>(f: impl FnOnce() -> R) -> R {
             (self.0)()
         }
     }
-    pulp::Arch::new().dispatch(Op(f))
+    static ARCH: std::sync::LazyLock<pulp::Arch> = std::sync::LazyLock::new(pulp::Arch::new);
+    ARCH.dispatch(Op(f))
 }
 
 /// Uniform numbers in [0, 1) for the unit tests' random inputs: Marsaglia's xorshift64

@@ -817,27 +817,33 @@ impl Multigrid {
     /// counted in full (as if none of it came from the caches): a traffic model for the
     /// bench's memory-rate figures, from the passes [`Multigrid::cycle`] makes. In f64
     /// entries per cell n of a level above the coarsest:
-    /// - the first pass from x = 0, over colour 0 (b, d read, x written): 3 / 2;
+    /// - the first pass from x = 0, over colour 0 (b, d read, x written): 3 / 2, and 1 / 2
+    ///   more for zeroing colour 1 when nx is odd;
     /// - each further colour pass (four face coefficients, d, b and the other colour's x read,
     ///   x written, over half the cells), 2 SWEEPS − 1 before the coarse correction and
     ///   2 SWEEPS after: 4 (4 SWEEPS − 1);
     /// - the residual (k, d, b, x, the other colour's x read, r written, both colours): 9;
     /// - the restriction (r read, the coarse b written): 1 + 1/4; the prolongation (fine x
-    ///   read and written, coarse x read): 2 + 1/4.
+    ///   read and written, the coarse x read by each of the two colour passes): 2 + 2/4.
     ///
-    /// That is 42 entries, 336 bytes, per cell at SWEEPS = 2. The finest level adds the
-    /// scatter of r and the gather of z (r and b, x and z: 4 per cell), the coarsest its dense
-    /// solve (the factor read twice, forward and back, and b and x).
+    /// That is 42¼ entries, 338 bytes, per cell at SWEEPS = 2 and even nx. The finest level
+    /// adds the scatter of r and the gather of z (r and b, x and z: 4 per cell), the coarsest
+    /// its dense solve (the factor read twice, forward and back, and b and x). Not counted:
+    /// the natural-layout kx, ky the general form reads at the ends of each row and in the
+    /// first and last rows (a few per cent of a fine level's passes, more on coarse ones).
+    /// An estimate either way: passes that follow each other over small arrays partly come
+    /// from the caches.
     pub fn cycle_bytes(&self) -> f64 {
         let last = self.levels.len() - 1;
-        let per_level = 1.5 + 4.0 * (4 * SWEEPS - 1) as f64 + 9.0 + 1.25 + 2.25;
+        let per_level = 1.5 + 4.0 * (4 * SWEEPS - 1) as f64 + 9.0 + 1.25 + 2.5;
         let mut entries = 4.0 * self.levels[0].cells() as f64;
         for (l, lv) in self.levels.iter().enumerate() {
             let n = lv.cells() as f64;
+            let odd = if lv.nx % 2 == 1 { 0.5 } else { 0.0 };
             entries += if l == last {
                 n * n + 4.0 * n
             } else {
-                per_level * n
+                (per_level + odd) * n
             };
         }
         8.0 * entries
@@ -1143,15 +1149,15 @@ mod tests {
     fn the_traffic_model_counts_the_cycle_passes() {
         // Cost: < 1 ms. Reference: the pass list of `cycle_bytes`'s doc comment, counted here
         // by hand for SWEEPS = 2 on a 16 × 16 grid (levels 16 × 16 and the 8 × 8 coarsest):
-        // the finest 4 + 42 f64 per cell, the coarsest's dense solve n² + 4 n; and the colour
-        // arrays, 2 colours × (4 faces + d, x, b, r) × 8 × 16 cells per level.
+        // the finest 4 + 42¼ f64 per cell, the coarsest's dense solve n² + 4 n; and the
+        // colour arrays, 2 colours × (4 faces + d, x, b, r) × n / 2 cells per colour.
         assert_eq!(SWEEPS, 2, "the hand count below is for two sweeps");
         let mg = Multigrid::new(16, 16, false);
         assert_eq!(mg.levels.len(), 2);
         let (n0, n1) = (256.0, 64.0);
         assert_eq!(
             mg.cycle_bytes(),
-            8.0 * ((4.0 + 42.0) * n0 + n1 * n1 + 4.0 * n1)
+            8.0 * ((4.0 + 42.25) * n0 + n1 * n1 + 4.0 * n1)
         );
         let colour = |n: f64| 8.0 * 8.0 * n;
         assert_eq!(mg.storage_bytes(), colour(n0) + colour(n1) + 8.0 * n1 * n1);

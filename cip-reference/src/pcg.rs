@@ -386,10 +386,12 @@ pub fn dot(a: &[f64], b: &[f64], partial: &mut Vec<f64>) -> f64 {
         block_dot(&a[r.clone()], &b[r])
     };
     if nb > 1 {
-        partial
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(k, s)| *s = crate::wide(|| block(k)));
+        partial.par_iter_mut().enumerate().for_each(|(k, s)| {
+            *s = crate::wide(
+                #[inline(always)]
+                || block(k),
+            )
+        });
     } else if nb == 1 {
         partial[0] = block(0);
     }

@@ -660,9 +660,15 @@ fn triad_rate(bytes: f64) -> f64 {
             a.par_chunks_mut(CHUNK)
                 .zip(b.par_chunks(CHUNK).zip(c.par_chunks(CHUNK)))
                 .for_each(|(a, (b, c))| {
-                    for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
-                        *a = b + s * c;
-                    }
+                    // compiled for the instruction set the solves' passes use
+                    cip_reference::wide(
+                        #[inline(always)]
+                        || {
+                            for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+                                *a = b + s * c;
+                            }
+                        },
+                    )
                 });
             passes += 1;
         }
@@ -725,7 +731,7 @@ fn cip_split(
     let bound = 1e3 * (its[0] * bp.moved / rp + its[1] * bv.moved / rv);
     let other = 1e3 * (total - ph.viscous - ph.pressure) / steps as f64;
     format!(
-        "{head} Memory traffic (the model of `cip_reference::pcg::IterationBytes`: every pass over an array counted in full): a viscous iteration moves {:.0} MB over a working set of {:.0} MB, {:.1} GB/s at the time per iteration above (its share of the assembly included, so a lower estimate), against a triad over that working set on {threads} thread(s) of {:.1} GB/s ({:.0} %); a pressure iteration moves {:.0} MB over {:.0} MB, {:.1} GB/s against {:.1} GB/s ({:.0} %). At the triad rates the two solves would take at least {bound:.0} ms per step at these iteration counts; with the other phases as measured ({other:.0} ms) a step would take at least {:.0} ms, {:.1}× the {target:.0} ms the target allows. Past the streaming rate the solves need fewer iterations (a looser tolerance, a stronger preconditioner) or fewer bytes per iteration (a matrix-free viscous operator, f32 in the preconditioner), not faster arithmetic.",
+        "{head} Memory traffic (the model of `cip_reference::pcg::IterationBytes`: every pass over an array counted in full, an estimate): a viscous iteration moves {:.0} MB over a working set of {:.0} MB, {:.1} GB/s at the time per iteration above, against a triad over that working set on {threads} thread(s) of {:.1} GB/s ({:.0} %); a pressure iteration moves {:.0} MB over {:.0} MB, {:.1} GB/s against {:.1} GB/s ({:.0} %). (The times per iteration include the step's assembly and multigrid set-up, so these rates are low.) At the triad rates the two solves would take, by the model, about {bound:.0} ms per step at these iteration counts; with the other phases as measured ({other:.0} ms) a step would take about {:.0} ms, {:.1}× the {target:.0} ms the target allows. Past the streaming rate the solves need fewer iterations (a looser tolerance, a stronger preconditioner) or fewer bytes per iteration (a matrix-free viscous operator, f32 in the preconditioner), not faster arithmetic.",
         bv.moved / 1e6,
         bv.working_set / 1e6,
         bv.moved / secs[1] / 1e9,
