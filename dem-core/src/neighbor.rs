@@ -55,6 +55,13 @@ pub struct NeighborList<const D: usize> {
     /// [`NeighborList::prepare_schedule`] measures it).
     #[serde(skip)]
     pub span: Option<usize>,
+    /// Per pair, 1 if its tangential history may be non-zero, 0 if it is +0: derived, kept by
+    /// the dense force pass so that a pair out of contact costs its contact test and this
+    /// flag, not a read of its history. Empty when not known (a rebuild, a reorder, a load,
+    /// a pass of the sparse form): the next dense pass sets it from the histories. Code that
+    /// writes `hist` directly must clear it, or set `span` to None, which clears it.
+    #[serde(skip)]
+    pub touch: Vec<u8>,
     /// Positions at the last build.
     pub x_build: Vec<Vect<D>>,
     /// Positions at the last re-sort (empty: the next build sorts).
@@ -131,6 +138,7 @@ impl<const D: usize> NeighborList<D> {
         sort: bool,
     ) {
         let n = p.len();
+        self.touch.clear();
         let carry_rolling = rolling.is_some() && self.rhist.len() == self.pi.len();
         // 1. Old histories by id pair.
         let old = OldHistories::collect(
@@ -282,6 +290,7 @@ impl<const D: usize> NeighborList<D> {
         if let Some(s) = self.span {
             return s;
         }
+        self.touch.clear();
         let np = self.pi.len();
         let key = |k: usize| (owner(&self.pi, &self.pj, k), partner(&self.pi, &self.pj, k));
         if !(1..np).all(|k| key(k - 1) < key(k)) {

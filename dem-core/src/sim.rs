@@ -195,11 +195,23 @@ struct Scratch<const D: usize> {
 /// its gather tightened, and is now the faster at each fraction timed (0, 12, 24 and 38 %) and
 /// runs fewer instructions at 0.3 %. The same bits by construction, checked by
 /// `tests/determinism.rs` (a whole force pass) and the kernel tests of [`contact::batch`].
+///
+/// The dense form's walk takes the listed pairs 64 at a time: their contact tests into a bit
+/// mask, then only the touching pairs' inputs into the batch, and a flag per pair
+/// ([`NeighborList::touch`]) for the histories that may be non-zero, so that a pair out of
+/// contact no longer reads its history or fills a lane. Against the one-pass walk it replaced
+/// (every listed pair's inputs written to the next lane, kept only if touching; same bits):
+/// the 15k packing at rest, 57 % in contact, 6.85–6.95e6 → 7.74–8.36e6 on 1 thread and
+/// 0.92–1.24e7 → 1.38–1.45e7 on 2, although it runs 10 % more instructions (1,184 → 1,298
+/// per particle-step, cachegrind); the same packing collapsing (its tube removed), 100 or
+/// 400 steps timed after 40, 80, 150, 300, 800 and 1500, 46, 43, 37, 16, 23 and 24 % in
+/// contact: 15–40 % faster (1 thread; two runs of each, interleaved; quiet machine).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum ForceForm {
     /// The dense form whenever the scene has no rolling model (a rolling model always runs
-    /// sparse): the touching pairs chosen without a branch into batches for the batched pair
-    /// kernel ([`contact::batch`]), each block's wall contacts batched wall by wall.
+    /// sparse): the touching pairs found by a pass of contact tests into a bit mask, then put
+    /// into batches for the batched pair kernel ([`contact::batch`]), each block's wall
+    /// contacts batched wall by wall.
     #[default]
     Dense,
     /// Always the sparse form: a branch on each pair's test, and the scalar kernel.
@@ -707,6 +719,7 @@ impl<const D: usize> Simulation<D> {
         let pairs = PairsMut {
             hist: &mut nl.hist,
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
+            touch: &mut [],
         };
         schedule::for_ranges(plan, 0, tasks, pairs, (), &mut s.spills, &cross_phase);
         let spills = &s.spills;
@@ -969,7 +982,7 @@ impl<const D: usize> Simulation<D> {
             let Range { a0, a1, k0, k1, kc } = plan.range(task);
             let mine = &spills[task][..];
             start(task, &mut po);
-            let hist = pm.hist;
+            let (hist, touch) = (pm.hist, pm.touch);
             let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
                 if bt.len == 0 {
                     return;
@@ -1025,47 +1038,75 @@ impl<const D: usize> Simulation<D> {
             while e < a1 {
                 let e2 = (e + BLOCK).min(a1);
                 let k2 = Plan::first_owned(owner, k, k1, e2);
-                for kk in k..k2 {
-                    let q = kk - k0;
-                    let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                    if kk >= kc && i.max(j) >= a1 {
-                        flush(&mut bt, hist, &mut po);
-                        cross_owner(kk, mine, &mut c, &mut po, a0);
-                        continue;
+                // The block's pairs 64 at a time: first the contact test of each, as one
+                // bit of `hits` (the cross pairs, computed in phase 1, as bits of `cross`);
+                // then, in list order, the pairs in contact into the batch's lanes and the
+                // cross pairs' results (each after a flush, so that the sums keep the list
+                // order); then the histories of the pairs that left contact reset. A pair
+                // out of contact costs the test and its `touch` flag, not a history read
+                // or a lane's inputs.
+                let mut g0 = k;
+                while g0 < k2 {
+                    let g1 = (g0 + 64).min(k2);
+                    let (mut hits, mut cross) = (0u64, 0u64);
+                    for kk in g0..g1 {
+                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                        if kk >= kc && i.max(j) >= a1 {
+                            cross |= 1 << (kk - g0);
+                            continue;
+                        }
+                        // Geometry::pair's test, on the same values. Not `rsq < radsum²`: a
+                        // NaN goes on to the law, as in Geometry::pair.
+                        let del = x[i] - x[j];
+                        let radsum = radius[i] + radius[j];
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                        let hit = !(del.norm_squared() >= radsum * radsum);
+                        hits |= u64::from(hit) << (kk - g0);
                     }
-                    // Geometry::pair's test, on the same values. Branch-free: the pair's
-                    // inputs are written to the next free lane whether it touches or not,
-                    // and the lane is kept (len advanced) only if it does; in a dense
-                    // packing a branch on the test would be mispredicted about half the
-                    // time.
-                    let del = x[i] - x[j];
-                    let rsq = del.norm_squared();
-                    let radsum = radius[i] + radius[j];
-                    // Not `rsq < radsum²`: a NaN goes on to the law, as in Geometry::pair.
-                    #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                    let hit = !(rsq >= radsum * radsum);
-                    let h = hist[q];
-                    // bt.len < LANES here (a full batch is flushed at once); the mask only
-                    // tells the compiler so, sparing the bounds checks.
-                    let l = bt.len % LANES;
-                    bt.slot[l] = q as u32;
-                    (bt.i[l], bt.j[l]) = (i as u32, j as u32);
-                    bt.rsq[l] = rsq;
-                    for c in 0..D {
-                        bt.del[c][l] = del[c];
-                        bt.s[c][l] = h[c];
+                    let mut m = hits | cross;
+                    while m != 0 {
+                        let kk = g0 + m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        if (cross >> (kk - g0)) & 1 == 1 {
+                            flush(&mut bt, hist, &mut po);
+                            cross_owner(kk, mine, &mut c, &mut po, a0);
+                            continue;
+                        }
+                        let q = kk - k0;
+                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                        let del = x[i] - x[j];
+                        // bt.len < LANES here (a full batch is flushed at once); the mask
+                        // only tells the compiler so, sparing the bounds checks.
+                        let l = bt.len % LANES;
+                        bt.slot[l] = q as u32;
+                        (bt.i[l], bt.j[l]) = (i as u32, j as u32);
+                        bt.rsq[l] = del.norm_squared();
+                        let h = hist[q];
+                        for c in 0..D {
+                            bt.del[c][l] = del[c];
+                            bt.s[c][l] = h[c];
+                        }
+                        (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
+                        bt.len += 1;
+                        if bt.len == LANES {
+                            flush(&mut bt, hist, &mut po);
+                        }
                     }
-                    (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
-                    bt.len += usize::from(hit);
-                    // A pair that left contact resets its history to +0 (rare: only when
-                    // it is not +0 already, as `reset_history`).
-                    let set = h.iter().fold(0u64, |acc, c| acc | c.to_bits());
-                    if !hit & (set != 0) {
-                        hist[q] = Vect::<D>::zeros();
+                    // A pair whose history may be non-zero (touching at its last pass, or a
+                    // cross pair, whose history phase 1 keeps) and that is out of contact
+                    // now resets it to +0, as `reset_history`; the flags then say which
+                    // pairs touch (or are cross pairs) now. The history of a pair not
+                    // flagged is +0 already.
+                    let now = hits | cross;
+                    for kk in g0..g1 {
+                        let q = kk - k0;
+                        let on = ((now >> (kk - g0)) & 1) as u8;
+                        if touch[q] > on {
+                            hist[q] = Vect::<D>::zeros();
+                        }
+                        touch[q] = on;
                     }
-                    if bt.len == LANES {
-                        flush(&mut bt, hist, &mut po);
-                    }
+                    g0 = g1;
                 }
                 flush(&mut bt, hist, &mut po);
                 k = k2;
@@ -1077,9 +1118,18 @@ impl<const D: usize> Simulation<D> {
             }
             *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
         };
+        // The dense form's flags of the histories that may be non-zero, from the histories
+        // when not known (the first dense pass after a rebuild, a reorder, a load or a pass
+        // of the sparse form, which does not keep them).
+        if !sparse && nl.touch.len() != np {
+            nl.touch.clear();
+            let nonzero = |h: &Vect<D>| u8::from(h.iter().any(|c| c.to_bits() != 0));
+            nl.touch.extend(nl.hist.iter().map(nonzero));
+        }
         let pairs = PairsMut {
             hist: &mut nl.hist,
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
+            touch: if sparse { &mut [] } else { &mut nl.touch },
         };
         let parts = PartsMut {
             v,
@@ -1101,6 +1151,7 @@ impl<const D: usize> Simulation<D> {
         let times = &mut s.task_out;
         if sparse {
             schedule::for_ranges(plan, 0, tasks, pairs, parts, times, &walk_sparse);
+            nl.touch.clear();
         } else {
             schedule::for_ranges(plan, 0, tasks, pairs, parts, times, &walk_dense);
         }
@@ -1412,20 +1463,25 @@ fn add_res<const D: usize, R: Rolling, C: Cohesion>(
 struct PairsMut<'a, const D: usize> {
     hist: &'a mut [Vect<D>],
     rhist: &'a mut [Vector3<f64>],
+    /// [`NeighborList::touch`] (the dense form; empty in the sparse form and phase 1).
+    touch: &'a mut [u8],
 }
 
 impl<const D: usize> Split for PairsMut<'_, D> {
     fn split_at(self, at: usize) -> (Self, Self) {
         let (h0, h1) = self.hist.split_at_mut(at);
         let (q0, q1) = split_used(self.rhist, at);
+        let (t0, t1) = split_used(self.touch, at);
         (
             Self {
                 hist: h0,
                 rhist: q0,
+                touch: t0,
             },
             Self {
                 hist: h1,
                 rhist: q1,
+                touch: t1,
             },
         )
     }
