@@ -1126,6 +1126,14 @@ impl<const D: usize> Simulation<D> {
             let nonzero = |h: &Vect<D>| u8::from(h.iter().any(|c| c.to_bits() != 0));
             nl.touch.extend(nl.hist.iter().map(nonzero));
         }
+        // The flags' invariant (a pair not flagged holds +0), checked in tests: code that
+        // wrote `hist` without clearing `touch` would break it.
+        debug_assert!(
+            sparse
+                || (nl.touch.iter().zip(&nl.hist))
+                    .all(|(&t, h)| t == 1 || h.iter().all(|c| c.to_bits() == 0)),
+            "NeighborList::touch is stale: a pair not flagged has a non-zero history"
+        );
         let pairs = PairsMut {
             hist: &mut nl.hist,
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
