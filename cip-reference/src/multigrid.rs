@@ -192,6 +192,30 @@ fn row_len(nx: usize, c: usize, j: usize) -> usize {
     (nx + 1 - i0) / 2
 }
 
+/// Calls `f(j, row)` with the cells of colour `c` in each row j of `v` (a colour array of an
+/// nx-wide level, row stride w; rows without such cells skipped), rows in parallel, each
+/// compiled for the widest instruction set ([`crate::wide`]). The row loop of the colour
+/// passes (the sweep, the residual, the prolongation).
+#[inline(always)]
+fn colour_rows(
+    v: &mut [f64],
+    (nx, w, c): (usize, usize, usize),
+    f: impl Fn(usize, &mut [f64]) + Sync + Send,
+) {
+    v.par_chunks_mut(w)
+        .enumerate()
+        .with_min_len(crate::grid::min_rows(w))
+        .for_each(|(j, row)| {
+            let len = row_len(nx, c, j);
+            if len > 0 {
+                crate::wide(
+                    #[inline(always)]
+                    || f(j, &mut row[..len]),
+                )
+            }
+        });
+}
+
 impl Level {
     fn new(nx: usize, ny: usize, periodic: bool) -> Self {
         let n = nx * ny;
@@ -457,42 +481,36 @@ impl Level {
             kx: &self.kx,
             ky: &self.ky,
         };
-        x.par_chunks_mut(w)
-            .enumerate()
-            .with_min_len(crate::grid::min_rows(w))
-            .for_each(|(j, row)| {
-                crate::wide(
-                    #[inline(always)]
-                    || {
-                        let len = row_len(nx, colour, j);
-                        if len == 0 {
-                            return;
+        colour_rows(
+            x,
+            (nx, w, colour),
+            #[inline(always)]
+            |j, row| {
+                let len = row.len();
+                let e = lv.edge(ox, colour, j);
+                let r = w * j..w * j + len;
+                let (bj, dj) = (&b[r.clone()], &d[r.clone()]);
+                let first = (bj[0] + e.sum(row, 0)) / dj[0];
+                let last = (bj[len - 1] + e.sum(row, len - 1)) / dj[len - 1];
+                if len > 2 {
+                    let n = len - 2;
+                    if j == 0 || j + 1 == ny {
+                        for h in 1..=n {
+                            row[h] = (bj[h] + e.sum(row, h)) / dj[h];
                         }
-                        let e = lv.edge(ox, colour, j);
-                        let r = w * j..w * j + len;
-                        let (bj, dj) = (&b[r.clone()], &d[r.clone()]);
-                        let first = (bj[0] + e.sum(row, 0)) / dj[0];
-                        let last = (bj[len - 1] + e.sum(row, len - 1)) / dj[len - 1];
-                        if len > 2 {
-                            let n = len - 2;
-                            if j == 0 || j + 1 == ny {
-                                for h in 1..=n {
-                                    row[h] = (bj[h] + e.sum(row, h)) / dj[h];
-                                }
-                            } else {
-                                let inner = Interior::new(k, ox, w, colour, j, n);
-                                let (bj, dj) = (&bj[1..][..n], &dj[1..][..n]);
-                                let out = &mut row[1..][..n];
-                                for m in 0..n {
-                                    out[m] = (bj[m] + inner.sum(m)) / dj[m];
-                                }
-                            }
+                    } else {
+                        let inner = Interior::new(k, ox, w, colour, j, n);
+                        let (bj, dj) = (&bj[1..][..n], &dj[1..][..n]);
+                        let out = &mut row[1..][..n];
+                        for m in 0..n {
+                            out[m] = (bj[m] + inner.sum(m)) / dj[m];
                         }
-                        row[0] = first;
-                        row[len - 1] = last;
-                    },
-                )
-            });
+                    }
+                }
+                row[0] = first;
+                row[len - 1] = last;
+            },
+        );
     }
 
     /// r = b − A x, colour by colour.
@@ -516,39 +534,32 @@ impl Level {
             let Colour { k, d, b, x, r } = me;
             let (k, d, b, x) = (&*k, &*d, &*b, &*x);
             let ox = &other.x;
-            r.par_chunks_mut(w)
-                .enumerate()
-                .with_min_len(crate::grid::min_rows(w))
-                .for_each(|(j, out)| {
-                    crate::wide(
-                        #[inline(always)]
-                        || {
-                            let len = row_len(nx, colour, j);
-                            if len == 0 {
-                                return;
-                            }
-                            let e = lv.edge(ox, colour, j);
-                            let rg = w * j..w * j + len;
-                            let (bj, dj, xj) = (&b[rg.clone()], &d[rg.clone()], &x[rg]);
-                            let edge_only = j == 0 || j + 1 == ny || len < 3;
-                            let general = |h: usize| bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
-                            if edge_only {
-                                for h in 0..len {
-                                    out[h] = general(h);
-                                }
-                            } else {
-                                (out[0], out[len - 1]) = (general(0), general(len - 1));
-                                let n = len - 2;
-                                let inner = Interior::new(k, ox, w, colour, j, n);
-                                let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
-                                let out = &mut out[1..][..n];
-                                for m in 0..n {
-                                    out[m] = bj[m] - (dj[m] * xc[m] - inner.sum(m));
-                                }
-                            }
-                        },
-                    )
-                });
+            colour_rows(
+                r,
+                (nx, w, colour),
+                #[inline(always)]
+                |j, out| {
+                    let len = out.len();
+                    let e = lv.edge(ox, colour, j);
+                    let rg = w * j..w * j + len;
+                    let (bj, dj, xj) = (&b[rg.clone()], &d[rg.clone()], &x[rg]);
+                    let general = |h: usize| bj[h] - (dj[h] * xj[h] - e.sum(xj, h));
+                    if j == 0 || j + 1 == ny || len < 3 {
+                        for h in 0..len {
+                            out[h] = general(h);
+                        }
+                    } else {
+                        (out[0], out[len - 1]) = (general(0), general(len - 1));
+                        let n = len - 2;
+                        let inner = Interior::new(k, ox, w, colour, j, n);
+                        let (bj, dj, xc) = (&bj[1..][..n], &dj[1..][..n], &xj[1..][..n]);
+                        let out = &mut out[1..][..n];
+                        for m in 0..n {
+                            out[m] = bj[m] - (dj[m] * xc[m] - inner.sum(m));
+                        }
+                    }
+                },
+            );
         }
     }
 
@@ -611,33 +622,28 @@ impl Level {
         let (nx, w) = (self.nx, self.w);
         let cw = coarse.w;
         for (c, col) in self.col.iter_mut().enumerate() {
-            col.x
-                .par_chunks_mut(w)
-                .enumerate()
-                .with_min_len(crate::grid::min_rows(w))
-                .for_each(|(j, row)| {
-                    crate::wide(
-                        #[inline(always)]
-                        || {
-                            let jj = j / 2;
-                            let (x0, x1) = (
-                                &coarse.col[0].x[cw * jj..cw * (jj + 1)],
-                                &coarse.col[1].x[cw * jj..cw * (jj + 1)],
-                            );
-                            let (even, odd) = if jj % 2 == 0 { (x0, x1) } else { (x1, x0) };
-                            let len = row_len(nx, c, j);
-                            let row = &mut row[..len];
-                            let mut pairs = row.chunks_exact_mut(2);
-                            for (pair, (e, o)) in (&mut pairs).zip(even.iter().zip(odd)) {
-                                pair[0] += COARSE_CORRECTION * e;
-                                pair[1] += COARSE_CORRECTION * o;
-                            }
-                            if let [x] = pairs.into_remainder() {
-                                *x += COARSE_CORRECTION * even[len / 2];
-                            }
-                        },
-                    )
-                });
+            colour_rows(
+                &mut col.x,
+                (nx, w, c),
+                #[inline(always)]
+                |j, row| {
+                    let jj = j / 2;
+                    let (x0, x1) = (
+                        &coarse.col[0].x[cw * jj..cw * (jj + 1)],
+                        &coarse.col[1].x[cw * jj..cw * (jj + 1)],
+                    );
+                    let (even, odd) = if jj % 2 == 0 { (x0, x1) } else { (x1, x0) };
+                    let len = row.len();
+                    let mut pairs = row.chunks_exact_mut(2);
+                    for (pair, (e, o)) in (&mut pairs).zip(even.iter().zip(odd)) {
+                        pair[0] += COARSE_CORRECTION * e;
+                        pair[1] += COARSE_CORRECTION * o;
+                    }
+                    if let [x] = pairs.into_remainder() {
+                        *x += COARSE_CORRECTION * even[len / 2];
+                    }
+                },
+            );
         }
     }
 }
