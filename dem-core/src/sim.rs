@@ -1047,7 +1047,7 @@ impl<const D: usize> Simulation<D> {
                 // or a lane's inputs.
                 let mut g0 = k;
                 while g0 < k2 {
-                    let g1 = (g0 + 64).min(k2);
+                    let g1 = (g0 + u64::BITS as usize).min(k2);
                     let (mut hits, mut cross) = (0u64, 0u64);
                     for kk in g0..g1 {
                         let (i, j) = (pi[kk] as usize, pj[kk] as usize);
@@ -1123,15 +1123,13 @@ impl<const D: usize> Simulation<D> {
         // of the sparse form, which does not keep them).
         if !sparse && nl.touch.len() != np {
             nl.touch.clear();
-            let nonzero = |h: &Vect<D>| u8::from(h.iter().any(|c| c.to_bits() != 0));
-            nl.touch.extend(nl.hist.iter().map(nonzero));
+            nl.touch
+                .extend(nl.hist.iter().map(|h| u8::from(holds_bits(h))));
         }
         // The flags' invariant (a pair not flagged holds +0), checked in tests: code that
         // wrote `hist` without clearing `touch` would break it.
         debug_assert!(
-            sparse
-                || (nl.touch.iter().zip(&nl.hist))
-                    .all(|(&t, h)| t == 1 || h.iter().all(|c| c.to_bits() == 0)),
+            sparse || (nl.touch.iter().zip(&nl.hist)).all(|(&t, h)| t == 1 || !holds_bits(h)),
             "NeighborList::touch is stale: a pair not flagged has a non-zero history"
         );
         let pairs = PairsMut {
@@ -1664,9 +1662,15 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
 /// rewriting their zeros every step would stream those arrays through memory.
 #[inline(always)]
 fn reset_history<const K: usize>(h: &mut Vect<K>) {
-    if h.iter().any(|c| c.to_bits() != 0) {
+    if holds_bits(h) {
         *h = Vect::<K>::zeros();
     }
+}
+
+/// Whether a history is anything but +0 (−0 and NaN included): the test of
+/// [`reset_history`] and of the dense form's flags ([`NeighborList::touch`]).
+fn holds_bits<const K: usize>(h: &Vect<K>) -> bool {
+    h.iter().any(|c| c.to_bits() != 0)
 }
 
 /// Sum of rows in fixed blocks, so that the result does not depend on the thread count.
