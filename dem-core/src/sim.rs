@@ -611,6 +611,17 @@ impl<const D: usize> Simulation<D> {
         // The batched kernel (ForceForm::Dense), or the scalar one (Sparse, and always with a
         // rolling model). The same bits either way.
         let sparse = R::ACTIVE || s.form == ForceForm::Sparse;
+        // The dense form's flags' invariant between steps (a pair not flagged holds +0),
+        // checked in tests: code that wrote `hist` without clearing `touch` would break it.
+        // Checked here, before phase 1: phase 1 writes the histories of this step's cross
+        // pairs, and a pair can be a cross pair now and not at the last pass (the balance
+        // moves the range cuts), flagged 0 until the dense pass flags it 1.
+        debug_assert!(
+            sparse
+                || nl.touch.len() != np
+                || (nl.touch.iter().zip(&nl.hist)).all(|(&t, h)| t == 1 || !holds_bits(h)),
+            "NeighborList::touch is stale: a pair not flagged has a non-zero history"
+        );
         let cuts = s.balance.cuts(tasks);
         s.plan.build(owner, np, n, tasks, span, cuts);
         let plan = &s.plan;
@@ -1126,12 +1137,6 @@ impl<const D: usize> Simulation<D> {
             nl.touch
                 .extend(nl.hist.iter().map(|h| u8::from(holds_bits(h))));
         }
-        // The flags' invariant (a pair not flagged holds +0), checked in tests: code that
-        // wrote `hist` without clearing `touch` would break it.
-        debug_assert!(
-            sparse || (nl.touch.iter().zip(&nl.hist)).all(|(&t, h)| t == 1 || !holds_bits(h)),
-            "NeighborList::touch is stale: a pair not flagged has a non-zero history"
-        );
         let pairs = PairsMut {
             hist: &mut nl.hist,
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
