@@ -1060,10 +1060,14 @@ impl<const D: usize> Simulation<D> {
                 while g0 < k2 {
                     let g1 = (g0 + u64::BITS as usize).min(k2);
                     let (mut hits, mut cross) = (0u64, 0u64);
-                    for kk in g0..g1 {
-                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        if kk >= kc && i.max(j) >= a1 {
-                            cross |= 1 << (kk - g0);
+                    // Only a group past kc can hold cross pairs (the test, loop-invariant,
+                    // lets the compiler keep it out of the other groups' loop).
+                    let may_cross = g1 > kc;
+                    let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
+                    for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
+                        let (i, j) = (i as usize, j as usize);
+                        if may_cross && g0 + b >= kc && i.max(j) >= a1 {
+                            cross |= 1 << b;
                             continue;
                         }
                         // Geometry::pair's test, on the same values. Not `rsq < radsum²`: a
@@ -1072,7 +1076,7 @@ impl<const D: usize> Simulation<D> {
                         let radsum = radius[i] + radius[j];
                         #[allow(clippy::neg_cmp_op_on_partial_ord)]
                         let hit = !(del.norm_squared() >= radsum * radsum);
-                        hits |= u64::from(hit) << (kk - g0);
+                        hits |= u64::from(hit) << b;
                     }
                     let mut m = hits | cross;
                     while m != 0 {
@@ -1107,16 +1111,17 @@ impl<const D: usize> Simulation<D> {
                     // cross pair, whose history phase 1 keeps) and that is out of contact
                     // now resets it to +0, as `reset_history`; the flags then say which
                     // pairs touch (or are cross pairs) now. The history of a pair not
-                    // flagged is +0 already.
+                    // flagged is +0 already. The flags go to and from a mask eight at a
+                    // time (`flag_mask`, `set_flags`): only the pairs that left contact are
+                    // visited one by one.
                     let now = hits | cross;
-                    for kk in g0..g1 {
-                        let q = kk - k0;
-                        let on = ((now >> (kk - g0)) & 1) as u8;
-                        if touch[q] > on {
-                            hist[q] = Vect::<D>::zeros();
-                        }
-                        touch[q] = on;
+                    let (t, h) = (&mut touch[g0 - k0..g1 - k0], &mut hist[g0 - k0..g1 - k0]);
+                    let mut gone = flag_mask(t) & !now;
+                    while gone != 0 {
+                        h[gone.trailing_zeros() as usize] = Vect::<D>::zeros();
+                        gone &= gone - 1;
                     }
+                    set_flags(t, now);
                     g0 = g1;
                 }
                 flush(&mut bt, hist, &mut po);
@@ -1470,6 +1475,52 @@ fn add_res<const D: usize, R: Rolling, C: Cohesion>(
     po.torque[q] += r.cross;
 }
 
+/// The flags `t` (each 0 or 1, at most 64) as the bits of a mask, flag b at bit b: eight
+/// flags at a time, as the bytes of a word, the multiplication moving byte k's bit to bit
+/// 56 + k (the partial products fall on distinct bits, so no carry reaches the top byte).
+#[inline(always)]
+fn flag_mask(t: &[u8]) -> u64 {
+    let mut m = 0u64;
+    let mut words = t.chunks_exact(8);
+    for (w, c) in (&mut words).enumerate() {
+        let bytes = u64::from_le_bytes(c.try_into().expect("8 flags"));
+        m |= (bytes.wrapping_mul(0x0102_0408_1020_4080) >> 56) << (8 * w);
+    }
+    let base = t.len() & !7;
+    for (b, &f) in words.remainder().iter().enumerate() {
+        m |= u64::from(f) << (base + b);
+    }
+    m
+}
+
+/// Flag b of `t` set to bit b of `m`, eight at a time through [`SPREAD`].
+#[inline(always)]
+fn set_flags(t: &mut [u8], m: u64) {
+    let base = t.len() & !7;
+    let mut words = t.chunks_exact_mut(8);
+    for (w, c) in (&mut words).enumerate() {
+        c.copy_from_slice(&SPREAD[((m >> (8 * w)) & 0xff) as usize].to_le_bytes());
+    }
+    for (b, f) in words.into_remainder().iter_mut().enumerate() {
+        *f = ((m >> (base + b)) & 1) as u8;
+    }
+}
+
+/// Byte k of `SPREAD[c]` is bit k of c.
+static SPREAD: [u64; 256] = {
+    let mut t = [0u64; 256];
+    let mut c = 0;
+    while c < 256 {
+        let mut k = 0;
+        while k < 8 {
+            t[c] |= (((c >> k) & 1) as u64) << (8 * k);
+            k += 1;
+        }
+        c += 1;
+    }
+    t
+};
+
 /// Per-pair storage of a contiguous run of pairs (the rolling histories empty unless kept).
 struct PairsMut<'a, const D: usize> {
     hist: &'a mut [Vect<D>],
@@ -1822,4 +1873,45 @@ fn validate<const D: usize>(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{flag_mask, set_flags};
+
+    /// The dense walk's flag helpers against the plain bit-by-bit definition, for every group
+    /// length (0 to 64, the short last group of a block included) and masks with every byte
+    /// value in some word (xorshift64 sequence) as well as all ones and alternating bits.
+    #[test]
+    fn flag_words_match_the_bit_by_bit_definition() {
+        let mut masks = vec![
+            u64::MAX,
+            0x5555_5555_5555_5555,
+            0xaaaa_aaaa_aaaa_aaaa,
+            1,
+            1 << 63,
+        ];
+        let mut z = 0x9e37_79b9_7f4a_7c15_u64;
+        for _ in 0..200 {
+            z ^= z << 13;
+            z ^= z >> 7;
+            z ^= z << 17;
+            masks.push(z);
+        }
+        for len in 0..=64usize {
+            let low = if len == 64 {
+                u64::MAX
+            } else {
+                (1u64 << len) - 1
+            };
+            for &m in &masks {
+                let mut t = vec![7u8; len];
+                set_flags(&mut t, m);
+                for (b, &f) in t.iter().enumerate() {
+                    assert_eq!(u64::from(f), (m >> b) & 1, "len {len} mask {m:#x} flag {b}");
+                }
+                assert_eq!(flag_mask(&t), m & low, "len {len} mask {m:#x}");
+            }
+        }
+    }
 }
