@@ -55,7 +55,9 @@ pub struct NeighborList<const D: usize> {
     /// [`NeighborList::prepare_schedule`] measures it).
     #[serde(skip)]
     pub span: Option<usize>,
-    /// Per pair, 1 if its tangential history may be non-zero, 0 if it is +0: derived, kept by
+    /// Per pair, 1 if its tangential history may be non-zero, 0 if it is +0 (between steps:
+    /// within a step phase 1 may first write the history of a pair that has just become a
+    /// cross pair, which the dense pass then flags 1): derived, kept by
     /// the dense force pass so that a pair out of contact costs its contact test and this
     /// flag, not a read of its history. Empty when not known (a rebuild, a reorder, a load,
     /// a pass of the sparse form): the next dense pass sets it from the histories. Code that

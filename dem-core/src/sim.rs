@@ -1111,17 +1111,19 @@ impl<const D: usize> Simulation<D> {
                     // cross pair, whose history phase 1 keeps) and that is out of contact
                     // now resets it to +0, as `reset_history`; the flags then say which
                     // pairs touch (or are cross pairs) now. The history of a pair not
-                    // flagged is +0 already. The flags go to and from a mask eight at a
+                    // flagged and not a cross pair is +0 already (one that became a cross
+                    // pair at this step's cuts may have had its history written by phase 1,
+                    // and is flagged now). The flags go to and from a mask eight at a
                     // time (`flag_mask`, `set_flags`): only the pairs that left contact are
                     // visited one by one.
                     let now = hits | cross;
-                    let (t, h) = (&mut touch[g0 - k0..g1 - k0], &mut hist[g0 - k0..g1 - k0]);
-                    let mut gone = flag_mask(t) & !now;
+                    let (fl, h) = (&mut touch[g0 - k0..g1 - k0], &mut hist[g0 - k0..g1 - k0]);
+                    let mut gone = flag_mask(fl) & !now;
                     while gone != 0 {
                         h[gone.trailing_zeros() as usize] = Vect::<D>::zeros();
                         gone &= gone - 1;
                     }
-                    set_flags(t, now);
+                    set_flags(fl, now);
                     g0 = g1;
                 }
                 flush(&mut bt, hist, &mut po);
@@ -1881,7 +1883,7 @@ mod tests {
 
     /// The dense walk's flag helpers against the plain bit-by-bit definition, for every group
     /// length (0 to 64, the short last group of a block included) and masks with every byte
-    /// value in some word (xorshift64 sequence) as well as all ones and alternating bits.
+    /// value in every byte of the word, all ones, alternating bits and a xorshift64 sequence.
     #[test]
     fn flag_words_match_the_bit_by_bit_definition() {
         let mut masks = vec![
@@ -1892,6 +1894,7 @@ mod tests {
             1 << 63,
         ];
         let mut z = 0x9e37_79b9_7f4a_7c15_u64;
+        masks.extend((0..=255u64).map(|c| c * 0x0101_0101_0101_0101));
         for _ in 0..200 {
             z ^= z << 13;
             z ^= z >> 7;
