@@ -458,6 +458,20 @@ impl Level {
         }
     }
 
+    /// The level's operator ([`LevelView`]) and its colour arrays, borrowed apart, for the
+    /// passes that read the one and write the other.
+    fn split(&mut self) -> (LevelView<'_>, &mut [Colour; 2]) {
+        let lv = LevelView {
+            nx: self.nx,
+            ny: self.ny,
+            w: self.w,
+            periodic: self.periodic,
+            kx: &self.kx,
+            ky: &self.ky,
+        };
+        (lv, &mut self.col)
+    }
+
     /// One Gauss-Seidel pass over the cells of `colour` ((i + j) % 2), in place: they are
     /// updated from the other colour's values (no two cells of one colour are neighbours,
     /// except the two ends of a row across a periodic wrap with odd nx, which are updated
@@ -467,20 +481,12 @@ impl Level {
     /// ends, which one task computes before writing either, so any thread count gives the
     /// same bits.
     fn sweep(&mut self, colour: usize) {
-        let (nx, ny, w) = (self.nx, self.ny, self.w);
-        let [c0, c1] = &mut self.col;
+        let (lv, [c0, c1]) = self.split();
+        let (nx, ny, w) = (lv.nx, lv.ny, lv.w);
         let (me, other) = if colour == 0 { (c0, &*c1) } else { (c1, &*c0) };
         let Colour { k, d, b, x, .. } = me;
         let (k, d, b) = (&*k, &*d, &*b);
         let ox = &other.x;
-        let lv = LevelView {
-            nx,
-            ny,
-            w,
-            periodic: self.periodic,
-            kx: &self.kx,
-            ky: &self.ky,
-        };
         colour_rows(
             x,
             (nx, w, colour),
@@ -515,16 +521,8 @@ impl Level {
 
     /// r = b − A x, colour by colour.
     fn residual(&mut self) {
-        let (nx, ny, w) = (self.nx, self.ny, self.w);
-        let lv = LevelView {
-            nx,
-            ny,
-            w,
-            periodic: self.periodic,
-            kx: &self.kx,
-            ky: &self.ky,
-        };
-        let [c0, c1] = &mut self.col;
+        let (lv, [c0, c1]) = self.split();
+        let (nx, ny, w) = (lv.nx, lv.ny, lv.w);
         for colour in 0..2 {
             let (me, other) = if colour == 0 {
                 (&mut *c0, &*c1)

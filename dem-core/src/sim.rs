@@ -1088,6 +1088,9 @@ impl<const D: usize> Simulation<D> {
                             continue;
                         }
                         let q = kk - k0;
+                        // Δx, |Δx|² and the radii again, as pass 1 had them: keeping pass 1's
+                        // values in a 64-entry buffer for this was measured slower (every
+                        // listed pair's stores against the touching pairs' reloads).
                         let (i, j) = (pi[kk] as usize, pj[kk] as usize);
                         let del = x[i] - x[j];
                         // bt.len < LANES here (a full batch is flushed at once); the mask
