@@ -24,6 +24,7 @@
 
 use crate::particles::Particles;
 use crate::vector::Vect;
+use crate::walls::{Wall, WallShape};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -384,6 +385,116 @@ impl<const D: usize> OldHistories<D> {
             return None;
         }
         (self.start[a]..self.start[a + 1]).find(|&q| self.partner[q as usize] == b)
+    }
+}
+
+/// The walls' Verlet list: which particles may touch each wall before the pair list's next
+/// build, so that the dense force pass tests only those against the wall (most of a packing
+/// is far from its walls; each test and history check cost ~30 instructions per particle and
+/// wall, cachegrind on the 15k packing).
+///
+/// A particle is a candidate of wall w when its gap to the wall ([`WallShape::gap`]) at the
+/// pair list's build positions `x_build` is at most the skin. Until the next build no particle
+/// moves more than half the skin from `x_build` (the rebuild check), and the mask is made
+/// again whenever a wall has been lifted more than half the skin since it was made; so the
+/// gap of a particle that is not a candidate stays positive: it touches nothing, and the full
+/// test would find no contact. When the mask is made, the history of each particle that is
+/// not a candidate is reset to +0, as the full pass resets a contact that has ended; nothing
+/// else writes it until it is a candidate again. The same bits as testing every particle
+/// against every wall, by construction (`tests/determinism.rs` compares the forms).
+///
+/// Without a list build yet, or with more than [`WallNear::MAX_WALLS`] walls, every particle
+/// is a candidate of every wall.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WallNear<const D: usize> {
+    /// Per particle: bit w set when it may touch wall w.
+    pub mask: Vec<u8>,
+    /// The walls' shapes (before any lift) and lift offsets (m) the mask was made for.
+    shapes: Vec<WallShape<D>>,
+    offsets: Vec<f64>,
+    /// The pair list's build count the mask was made at (0: never made).
+    build: u64,
+}
+
+impl<const D: usize> WallNear<D> {
+    /// Walls a mask byte holds.
+    pub const MAX_WALLS: usize = 8;
+
+    /// Makes the mask again when it is stale: another list build (the particles may have been
+    /// re-sorted), other walls, a wall lifted more than half the skin since, another particle
+    /// count. `hist` holds the wall histories, row `a` at `a * stride + w`.
+    pub fn refresh(
+        &mut self,
+        walls: &[Wall<D>],
+        t: f64,
+        nl: &NeighborList<D>,
+        radius: &[f64],
+        hist: &mut [Vect<D>],
+        stride: usize,
+    ) {
+        let n = radius.len();
+        let half = 0.5 * nl.skin;
+        let fresh = self.mask.len() == n
+            && self.build == nl.builds
+            && self.shapes.len() == walls.len()
+            && walls
+                .iter()
+                .zip(&self.shapes)
+                .zip(&self.offsets)
+                .all(|((w, s), &dz)| w.shape == *s && (w.lift_state(t).0 - dz).abs() <= half);
+        if fresh {
+            return;
+        }
+        self.shapes.clear();
+        self.shapes.extend(walls.iter().map(|w| w.shape));
+        self.offsets.clear();
+        self.offsets.extend(walls.iter().map(|w| w.lift_state(t).0));
+        self.build = nl.builds;
+        self.mask.clear();
+        if walls.len() > Self::MAX_WALLS {
+            // Every particle is a candidate of every wall until another build.
+            self.mask.resize(n, u8::MAX);
+            return;
+        }
+        if nl.moved_limit(n).is_none() {
+            // No build positions to bound the motion by: every particle is a candidate, and
+            // the mask is made again after the next build (`build` 0 stands for none).
+            self.mask.resize(n, u8::MAX);
+            self.build = 0;
+            return;
+        }
+        // The skin and a slack of 1e-9 of it and of the radius, far beyond the round-off of
+        // the gaps (~1e-16 of the coordinates).
+        let shapes: Vec<WallShape<D>> = walls.iter().map(|w| w.at(t).shape).collect();
+        self.mask.extend(
+            nl.x_build
+                .iter()
+                .zip(radius)
+                .enumerate()
+                .map(|(a, (x, &r))| {
+                    let margin = nl.skin * (1.0 + 1e-9) + 1e-9 * r;
+                    let mut m = 0u8;
+                    for (w, shape) in shapes.iter().enumerate() {
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                        if !(shape.gap(x, r) > margin) {
+                            m |= 1 << w;
+                        } else {
+                            // Out of contact now (module doc): the reset the full pass would make.
+                            let h = &mut hist[a * stride + w];
+                            if h.iter().any(|c| c.to_bits() != 0) {
+                                *h = Vect::<D>::zeros();
+                            }
+                        }
+                    }
+                    m
+                }),
+        );
+    }
+
+    /// Whether particle `a` may touch wall `w` (< [`Self::MAX_WALLS`]).
+    #[inline(always)]
+    pub fn may_touch(&self, a: usize, w: usize) -> bool {
+        (self.mask[a] >> w) & 1 == 1
     }
 }
 

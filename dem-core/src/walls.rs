@@ -62,6 +62,26 @@ pub struct Lift {
     pub speed: f64,
 }
 
+impl<const D: usize> WallShape<D> {
+    /// A lower bound of the gap between the surface of a sphere (centre `x`, radius `radius`)
+    /// and the wall: the plane's d − R; the tube's R_c − ρ − R, its ends ignored (a sphere
+    /// beyond them touches nothing, so the bound holds). No contact is possible while it is
+    /// positive ([`WallAt::contact`] asks d < R, R_c − ρ < R): what the walls' Verlet list
+    /// (`neighbor::WallNear`) keeps its candidates by. NaN for a non-finite centre.
+    #[inline]
+    pub fn gap(&self, x: &Vect<D>, radius: f64) -> f64 {
+        match self {
+            WallShape::Plane { point, normal } => (x - point).dot(normal) - radius,
+            WallShape::Cylinder {
+                center, radius: rc, ..
+            } => {
+                let (ex, ey) = (x[0] - center[0], x[1] - center[1]);
+                rc - (ex * ex + ey * ey).sqrt() - radius
+            }
+        }
+    }
+}
+
 /// A wall with its schedule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Wall<const D: usize> {
@@ -126,7 +146,7 @@ impl<const D: usize> Wall<D> {
 
     /// Vertical offset and velocity of a lifted wall at time `t`.
     #[inline]
-    fn lift_state(&self, t: f64) -> (f64, f64) {
+    pub(crate) fn lift_state(&self, t: f64) -> (f64, f64) {
         match self.lift {
             Some(l) if t > l.start => ((t - l.start) * l.speed, l.speed),
             _ => (0.0, 0.0),
