@@ -401,7 +401,10 @@ impl<const D: usize> OldHistories<D> {
 /// test would find no contact. When the mask is made, the history of each particle that is
 /// not a candidate is reset to +0, as the full pass resets a contact that has ended; nothing
 /// else writes it until it is a candidate again. The same bits as testing every particle
-/// against every wall, by construction (`tests/determinism.rs` compares the forms).
+/// against every wall, by construction, for finite positions (`tests/wall_verlet_list.rs`
+/// compares the forms). A particle whose position has become non-finite since the build may
+/// be skipped where the full pass would send NaN through the wall's law; the state is
+/// non-finite either way and the next check reports it.
 ///
 /// Without a list build yet, or with more than [`WallNear::MAX_WALLS`] walls, every particle
 /// is a candidate of every wall.

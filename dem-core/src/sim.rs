@@ -823,8 +823,11 @@ impl<const D: usize> Simulation<D> {
                         // Not a candidate (the walls' Verlet list): out of contact, its
                         // history +0 already.
                         if culled && !near.may_touch(a, w) {
+                            // (For finite positions: a NaN one is reported by the check.)
                             debug_assert!(
-                                !wall.active || wall.contact(&x[a], r).is_none(),
+                                !wall.active
+                                    || x[a].iter().any(|c| !c.is_finite())
+                                    || wall.contact(&x[a], r).is_none(),
                                 "WallNear: particle {a} touches wall {w} but is not its candidate"
                             );
                             debug_assert!(!holds_bits(&po.wh[q * stride + w]));
@@ -1631,8 +1634,8 @@ struct KickIn<'a, const D: usize> {
 /// `out`. Both forms end each particle here. Always inlined, so that the sums stay in
 /// registers: the closure it replaced, called from both walks and kept out of line, built
 /// the sums in memory and took a `walls_done` switch; the dense walk now builds them from its
-/// slots in place, 50 fewer instructions per particle-step (1,213 → 1,163, cachegrind, 15k
-/// packing at rest, same bits).
+/// slots in place: 50 fewer instructions per particle-step from this alone (1,213 → 1,163,
+/// cachegrind, 15k packing at rest, same bits; the walls' Verlet list then took it to 1,099).
 #[inline(always)]
 fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
     k: &KickIn<'_, D>,

@@ -5,13 +5,16 @@
 //! The scene makes the list's bounds matter: a floor rising fast towards a still pile (half the
 //! skin in 20 steps, so the list is made again for it many times between pair-list builds,
 //! into spheres that were more than a skin away at the build) and then into it, and a tube
-//! lifted off the pile (its lower end passes the spheres, ending their contacts).
+//! lifted off the pile (its lower end passes the spheres, ending their contacts); and, in a
+//! second scene, a floor that drops away from spheres resting on it by more than a skin in one
+//! step (the culled spheres' histories are reset when the list is made again).
 //! Reference: the sparse form on 1 thread (no culling; `ForceForm::Sparse`), compared bit for
 //! bit with the dense form on 1, 2 and 3 threads: x, v, ω, F, torque, every wall history and
 //! every booked work. With debug assertions on (`cargo test`), the dense pass also checks at
 //! every step that no particle it skips touches the wall or holds a wall history: with the
 //! lift's re-making switched off, it fails at the first sphere the floor reaches.
-//! Cost: 4 runs × 400 steps of ~2,000 spheres, under a second optimised (debug assertions on).
+//! Cost: 4 runs × 400 steps of ~2,000 spheres and 2 × 200 steps of 100, about a second
+//! optimised (debug assertions on).
 
 use dem_core::effects::gravity::Gravity;
 use dem_core::packing::{generate, Arrangement, Fill, Region};
@@ -88,16 +91,26 @@ fn scene() -> Simulation<3> {
     Simulation::new(cfg, p, vec![floor, tube]).unwrap()
 }
 
-/// The state's bits after 400 steps, ordered by particle id, and the booked works.
+/// The state's bits after 400 steps of [`scene`], ordered by particle id (x, v, ω, F, torque,
+/// wall histories), the booked works and the pair-list builds.
 fn run(threads: usize, form: ForceForm) -> (Vec<u64>, dem_core::energy::Work, u64) {
+    run_scene(scene(), threads, form, 400)
+}
+
+/// The bits of `sim` after `steps` steps in the given form, as [`run`].
+fn run_scene(
+    mut sim: Simulation<3>,
+    threads: usize,
+    form: ForceForm,
+    steps: u64,
+) -> (Vec<u64>, dem_core::energy::Work, u64) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let mut sim = scene();
         sim.set_force_form(form);
-        sim.run(400).unwrap();
+        sim.run(steps).unwrap();
         let stride = sim.wall_stride();
         let p = &sim.particles;
         let bits = p
@@ -140,4 +153,77 @@ fn culled_walls_give_the_bits_of_testing_every_wall() {
         );
         assert_eq!(w, work, "the dense form's works on {t} threads");
     }
+}
+
+/// 100 spheres resting on a floor 2 µm into it, spinning (so that their wall histories are not
+/// zero), and the floor lowered at 50 m/s from step 50: 0.5 mm, more than the skin (0.4 mm), in
+/// its first step. The walls' list is made again at the next step (the floor moved more than
+/// half a skin) and culls every sphere with its history still held: it must reset them, as the
+/// full pass resets the contacts that have ended. With that reset removed the dense form keeps
+/// the old histories (and the debug assertion that a skipped sphere holds none fails).
+#[test]
+fn a_wall_that_jumps_away_leaves_no_history_behind() {
+    let scene = || {
+        let mut p = Particles::<3>::default();
+        generate(
+            &Fill {
+                region: Region::Box {
+                    lo: Vect::<3>::new(0.0, 0.0, 0.0),
+                    hi: Vect::<3>::new(0.044, 0.044, 0.0044),
+                },
+                diameter: D_GRAIN,
+                spread: 0.0,
+                arrangement: Arrangement::Lattice,
+                density: 2650.0,
+                seed: 1,
+                max_count: None,
+            },
+            &mut p,
+        )
+        .unwrap();
+        let mut rng = Rng::new(3);
+        for k in 0..p.len() {
+            p.omega[k] = nalgebra::Vector3::new(rng.normal(), rng.normal(), 0.0) * 20.0;
+        }
+        let cfg = SimConfig {
+            dt: 1.0e-5,
+            skin: 0.1 * D_GRAIN,
+            gravity: Some(Gravity {
+                g: Vect::<3>::new(0.0, 0.0, -9.81),
+            }),
+            ..Default::default()
+        };
+        let low = (0..p.len())
+            .map(|k| p.x[k][2] - p.radius[k])
+            .fold(f64::MAX, f64::min);
+        let mut floor = Wall::plane(
+            "floor",
+            Vect::<3>::new(0.0, 0.0, low + 2.0e-6),
+            Vect::<3>::new(0.0, 0.0, 1.0),
+        );
+        floor.lift = Some(Lift {
+            start: 5.0e-4,
+            speed: -50.0,
+        });
+        Simulation::new(cfg, p, vec![floor]).unwrap()
+    };
+    // Before the drop: every sphere on the floor, with a history.
+    let mut before = scene();
+    before.run(50).unwrap();
+    let held = before
+        .wall_hist
+        .iter()
+        .filter(|h| h.iter().any(|c| *c != 0.0))
+        .count();
+    assert_eq!(
+        held,
+        before.particles.len(),
+        "spheres holding a floor history"
+    );
+    let (sparse, _, _) = run_scene(scene(), 1, ForceForm::Sparse, 200);
+    let (dense, _, _) = run_scene(scene(), 1, ForceForm::Dense, 200);
+    assert!(
+        dense == sparse,
+        "the dense form kept a history the sparse form reset"
+    );
 }
