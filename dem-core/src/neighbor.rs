@@ -483,10 +483,7 @@ impl<const D: usize> WallNear<D> {
                             m |= 1 << w;
                         } else {
                             // Out of contact now (module doc): the reset the full pass would make.
-                            let h = &mut hist[a * stride + w];
-                            if h.iter().any(|c| c.to_bits() != 0) {
-                                *h = Vect::<D>::zeros();
-                            }
+                            crate::sim::reset_history(&mut hist[a * stride + w]);
                         }
                     }
                     m

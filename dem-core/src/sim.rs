@@ -1789,7 +1789,7 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
 /// +0 already: most listed pairs and most particle–wall rows stay out of contact, and
 /// rewriting their zeros every step would stream those arrays through memory.
 #[inline(always)]
-fn reset_history<const K: usize>(h: &mut Vect<K>) {
+pub(crate) fn reset_history<const K: usize>(h: &mut Vect<K>) {
     if holds_bits(h) {
         *h = Vect::<K>::zeros();
     }
