@@ -173,6 +173,42 @@ struct Scratch<const D: usize> {
     walls_at: Vec<WallAt<D>>,
     /// The walls' Verlet list (the dense form's).
     near: WallNear<D>,
+    /// The dense walk's copy of each particle's position and radius, one record each.
+    xr: Vec<Xr<D>>,
+}
+
+/// A particle's position and radius in one 32-byte record: the dense walk's contact tests read
+/// both for each listed pair, and a partner `j` then costs one cache line and one bounds check
+/// instead of two of each (`x` and `radius` are separate arrays, [`Particles`]). Copied from
+/// them at the start of each dense pass ([`Xr::fill`]), so the state keeps one form.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(32))]
+struct Xr<const D: usize> {
+    x: Vect<D>,
+    r: f64,
+}
+
+impl<const D: usize> Default for Xr<D> {
+    fn default() -> Self {
+        Self {
+            x: Vect::<D>::zeros(),
+            r: 0.0,
+        }
+    }
+}
+
+impl<const D: usize> Xr<D> {
+    /// `xr[k]` = (x[k], radius[k]) for every particle, resized to their number.
+    fn fill(xr: &mut Vec<Self>, x: &[Vect<D>], radius: &[f64]) {
+        xr.resize(x.len(), Self::default());
+        xr.par_chunks_mut(MIN_LEN)
+            .zip(x.par_chunks(MIN_LEN).zip(radius.par_chunks(MIN_LEN)))
+            .for_each(|(out, (x, r))| {
+                for (o, (x, &r)) in out.iter_mut().zip(x.iter().zip(r)) {
+                    *o = Self { x: *x, r };
+                }
+            });
+    }
 }
 
 /// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
@@ -292,6 +328,52 @@ impl<const D: usize> Instance<D> for Setup {
     }
 }
 
+/// A simulation as the concrete type it is: [`Simulation::run`] and [`Simulation::setup`] go
+/// through the non-generic [`run_2d`] … [`setup_3d`] below, so that the step's instances (every
+/// combination of slots and flags, for both dimensions) are compiled once, in this crate.
+/// Called directly from `run`'s generic body, the dispatch was instantiated again in every crate
+/// that calls `run` (a generic function is compiled where it is used, at opt-level 3), which
+/// made each test binary of the workspace cost about two minutes of compile time on 2 cores.
+enum Concrete<'a> {
+    Two(&'a mut Simulation<2>),
+    Three(&'a mut Simulation<3>),
+}
+
+/// `sim` as a [`Concrete`]; D is 2 or 3 ([`assert_dim`], checked in [`Simulation::new`]). The
+/// type test is on constants and folds away.
+fn concrete<const D: usize>(sim: &mut Simulation<D>) -> Concrete<'_> {
+    let any: &mut dyn std::any::Any = sim;
+    if any.is::<Simulation<2>>() {
+        Concrete::Two(any.downcast_mut().expect("just tested"))
+    } else {
+        Concrete::Three(any.downcast_mut().expect("D is 2 or 3 (assert_dim)"))
+    }
+}
+
+/// `run` in 2D (see [`Concrete`]).
+#[inline(never)]
+fn run_2d(sim: &mut Simulation<2>, n: u64) -> Result<(), DemError> {
+    sim.dispatch(RunSteps(n))
+}
+
+/// `run` in 3D (see [`Concrete`]).
+#[inline(never)]
+fn run_3d(sim: &mut Simulation<3>, n: u64) -> Result<(), DemError> {
+    sim.dispatch(RunSteps(n))
+}
+
+/// `setup` in 2D (see [`Concrete`]).
+#[inline(never)]
+fn setup_2d(sim: &mut Simulation<2>) {
+    sim.dispatch(Setup)
+}
+
+/// `setup` in 3D (see [`Concrete`]).
+#[inline(never)]
+fn setup_3d(sim: &mut Simulation<3>) {
+    sim.dispatch(Setup)
+}
+
 impl<const D: usize> Simulation<D> {
     /// A simulation of `particles` between `walls`. Validates the parameters.
     pub fn new(
@@ -332,7 +414,10 @@ impl<const D: usize> Simulation<D> {
 
     /// Advances `n` steps. Stops with an error when a checkpoint finds non-finite state.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
-        self.dispatch(RunSteps(n))
+        match concrete(self) {
+            Concrete::Two(s) => run_2d(s, n),
+            Concrete::Three(s) => run_3d(s, n),
+        }
     }
 
     /// Sets the form of the force pass ([`ForceForm::Dense`] by default). For tests and
@@ -345,7 +430,10 @@ impl<const D: usize> Simulation<D> {
     /// tangential histories are not updated). Called by the first [`Simulation::run`].
     pub fn setup(&mut self) {
         if !self.forces_ready {
-            self.dispatch(Setup)
+            match concrete(self) {
+                Concrete::Two(s) => setup_2d(s),
+                Concrete::Three(s) => setup_3d(s),
+            }
         }
     }
 
@@ -653,6 +741,10 @@ impl<const D: usize> Simulation<D> {
             ..
         } = &mut self.particles;
         let (x, radius, mass) = (&*x, &*radius, &*mass);
+        if !sparse {
+            Xr::fill(&mut s.xr, x, radius);
+        }
+        let xr = &s.xr[..];
         let t = self.time;
         // Each wall's position and settings at t, once for all particles.
         s.walls_at.clear();
@@ -1031,8 +1123,9 @@ impl<const D: usize> Simulation<D> {
                         }
                         // Geometry::pair's test, on the same values. Not `rsq < radsum²`: a
                         // NaN goes on to the law, as in Geometry::pair.
-                        let del = x[i] - x[j];
-                        let radsum = radius[i] + radius[j];
+                        let (pa, pb) = (&xr[i], &xr[j]);
+                        let del = pa.x - pb.x;
+                        let radsum = pa.r + pb.r;
                         #[allow(clippy::neg_cmp_op_on_partial_ord)]
                         let hit = !(del.norm_squared() >= radsum * radsum);
                         hits |= u64::from(hit) << b;
@@ -1051,7 +1144,8 @@ impl<const D: usize> Simulation<D> {
                         // values in a 64-entry buffer for this was measured slower (every
                         // listed pair's stores against the touching pairs' reloads).
                         let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        let del = x[i] - x[j];
+                        let (pa, pb) = (&xr[i], &xr[j]);
+                        let del = pa.x - pb.x;
                         // bt.len < LANES here (a full batch is flushed at once); the mask
                         // only tells the compiler so, sparing the bounds checks.
                         let l = bt.len % LANES;
@@ -1063,7 +1157,7 @@ impl<const D: usize> Simulation<D> {
                             bt.del[c][l] = del[c];
                             bt.s[c][l] = h[c];
                         }
-                        (bt.ri[l], bt.rj[l]) = (radius[i], radius[j]);
+                        (bt.ri[l], bt.rj[l]) = (pa.r, pb.r);
                         bt.len += 1;
                         if bt.len == LANES {
                             flush(&mut bt, hist, &mut po);
