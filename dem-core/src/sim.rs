@@ -23,6 +23,8 @@
 //! functions, each matching one slot of the configuration and calling the next with the chosen
 //! type (`dispatch` → `with_rolling` → `with_normal` → `with_damping` → `with_effects`), so a
 //! model the scene did not select is not in the loop and no function lists the combinations.
+//! `run` reaches the dispatch through the non-generic `run_2d`/`run_3d` ([`ByDim`]), so that the
+//! instances are compiled in this crate only.
 
 use crate::contact::batch::{self, Batch, WallBatch, LANES};
 use crate::contact::hertz::Hertz;
@@ -177,10 +179,13 @@ struct Scratch<const D: usize> {
     xr: Vec<Xr<D>>,
 }
 
-/// A particle's position and radius in one 32-byte record: the dense walk's contact tests read
-/// both for each listed pair, and a partner `j` then costs one cache line and one bounds check
-/// instead of two of each (`x` and `radius` are separate arrays, [`Particles`]). Copied from
-/// them at the start of each dense pass ([`Xr::fill`]), so the state keeps one form.
+/// A particle's position and radius in one 32-byte record (in 2D, 24 bytes padded to 32): the
+/// dense walk's contact tests read both for each listed pair, and a partner `j` then costs one
+/// cache line and one bounds check instead of two of each (`x` and `radius` are separate
+/// arrays, [`Particles`]). Copied from them at the start of each dense pass ([`Xr::fill`]), so
+/// the state keeps one form. Against the two arrays, the same bits and 1,099 → 996
+/// instructions per particle-step on the 15k packing at rest, 1,066 → 963 collapsing (its tube
+/// removed), 1 thread, no budget (cachegrind, a throwaway probe).
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
 struct Xr<const D: usize> {
@@ -200,6 +205,7 @@ impl<const D: usize> Default for Xr<D> {
 impl<const D: usize> Xr<D> {
     /// `xr[k]` = (x[k], radius[k]) for every particle, resized to their number.
     fn fill(xr: &mut Vec<Self>, x: &[Vect<D>], radius: &[f64]) {
+        debug_assert_eq!(x.len(), radius.len());
         xr.resize(x.len(), Self::default());
         xr.par_chunks_mut(MIN_LEN)
             .zip(x.par_chunks(MIN_LEN).zip(radius.par_chunks(MIN_LEN)))
@@ -334,41 +340,44 @@ impl<const D: usize> Instance<D> for Setup {
 /// Called directly from `run`'s generic body, the dispatch was instantiated again in every crate
 /// that calls `run` (a generic function is compiled where it is used, at opt-level 3), which
 /// made each test binary of the workspace cost about two minutes of compile time on 2 cores.
-enum Concrete<'a> {
+/// The four are `#[inline(never)]`: small as they are, the compiler could otherwise copy them
+/// into the calling crate, and the dispatch with them.
+enum ByDim<'a> {
     Two(&'a mut Simulation<2>),
     Three(&'a mut Simulation<3>),
 }
 
-/// `sim` as a [`Concrete`]; D is 2 or 3 ([`assert_dim`], checked in [`Simulation::new`]). The
-/// type test is on constants and folds away.
-fn concrete<const D: usize>(sim: &mut Simulation<D>) -> Concrete<'_> {
+/// `sim` as a [`ByDim`]; D is 2 or 3 ([`assert_dim`], checked at compile time here too, for a
+/// state that was deserialised rather than made by [`Simulation::new`]).
+fn by_dim<const D: usize>(sim: &mut Simulation<D>) -> ByDim<'_> {
+    const { assert_dim::<D>() };
     let any: &mut dyn std::any::Any = sim;
     if any.is::<Simulation<2>>() {
-        Concrete::Two(any.downcast_mut().expect("just tested"))
+        ByDim::Two(any.downcast_mut().expect("just tested"))
     } else {
-        Concrete::Three(any.downcast_mut().expect("D is 2 or 3 (assert_dim)"))
+        ByDim::Three(any.downcast_mut().expect("D is 2 or 3 (assert_dim)"))
     }
 }
 
-/// `run` in 2D (see [`Concrete`]).
+/// `run` in 2D (see [`ByDim`]).
 #[inline(never)]
 fn run_2d(sim: &mut Simulation<2>, n: u64) -> Result<(), DemError> {
     sim.dispatch(RunSteps(n))
 }
 
-/// `run` in 3D (see [`Concrete`]).
+/// `run` in 3D (see [`ByDim`]).
 #[inline(never)]
 fn run_3d(sim: &mut Simulation<3>, n: u64) -> Result<(), DemError> {
     sim.dispatch(RunSteps(n))
 }
 
-/// `setup` in 2D (see [`Concrete`]).
+/// `setup` in 2D (see [`ByDim`]).
 #[inline(never)]
 fn setup_2d(sim: &mut Simulation<2>) {
     sim.dispatch(Setup)
 }
 
-/// `setup` in 3D (see [`Concrete`]).
+/// `setup` in 3D (see [`ByDim`]).
 #[inline(never)]
 fn setup_3d(sim: &mut Simulation<3>) {
     sim.dispatch(Setup)
@@ -414,9 +423,9 @@ impl<const D: usize> Simulation<D> {
 
     /// Advances `n` steps. Stops with an error when a checkpoint finds non-finite state.
     pub fn run(&mut self, n: u64) -> Result<(), DemError> {
-        match concrete(self) {
-            Concrete::Two(s) => run_2d(s, n),
-            Concrete::Three(s) => run_3d(s, n),
+        match by_dim(self) {
+            ByDim::Two(s) => run_2d(s, n),
+            ByDim::Three(s) => run_3d(s, n),
         }
     }
 
@@ -430,9 +439,9 @@ impl<const D: usize> Simulation<D> {
     /// tangential histories are not updated). Called by the first [`Simulation::run`].
     pub fn setup(&mut self) {
         if !self.forces_ready {
-            match concrete(self) {
-                Concrete::Two(s) => setup_2d(s),
-                Concrete::Three(s) => setup_3d(s),
+            match by_dim(self) {
+                ByDim::Two(s) => setup_2d(s),
+                ByDim::Three(s) => setup_3d(s),
             }
         }
     }
