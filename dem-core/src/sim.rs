@@ -2057,7 +2057,10 @@ mod tests {
     /// The walls' Verlet list culls: in a settled-looking pile in a tube (a compressed lattice,
     /// spheres at rest), most spheres are far from the tube and the floor and are not their
     /// candidates, while every sphere touching a wall is. (That culling keeps the bits is
-    /// `tests/wall_verlet_list.rs`.) Cost: 20 steps of ~3,000 spheres, well under a second.
+    /// `tests/wall_verlet_list.rs`.) The list is built as the step builds it (a pair-list
+    /// build, then `WallNear::refresh`), without running a step: a unit test that runs one makes
+    /// this crate's unit-test binary compile every instance of the step. Cost: one list build
+    /// of ~3,000 spheres, milliseconds.
     #[test]
     fn the_walls_verlet_list_keeps_the_touching_spheres_and_culls_the_far_ones() {
         use crate::packing::{generate, Arrangement, Fill, Region};
@@ -2104,7 +2107,16 @@ mod tests {
             },
         );
         let mut sim = Simulation::new(cfg, p, vec![floor, tube]).unwrap();
-        sim.run(20).unwrap();
+        sim.rebuild(true);
+        let stride = sim.wall_stride();
+        sim.scratch.near.refresh(
+            &sim.walls,
+            sim.time,
+            &sim.neighbors,
+            &sim.particles.radius,
+            &mut sim.wall_hist,
+            stride,
+        );
         let n = sim.particles.len();
         let near = &sim.scratch.near;
         assert_eq!(near.mask.len(), n);

@@ -250,3 +250,97 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
         );
     }
 }
+
+/// The same in 2D (discs; the dense walk's `Xr` records hold 24 bytes of data there, padded to
+/// 32): a box of ~2,500 discs, radii inflated 30 % so that most listed pairs touch, stirred,
+/// under gravity, with the budget tracked and the floor rising at 1 cm/s. The dense form on 1,
+/// 2 and 3 threads must give the sparse form's bits: x, v, ω, F, torque and the booked works.
+/// Cost: 4 runs × 50 steps of 2,500 discs, well under a second.
+#[test]
+fn dense_form_gives_the_sparse_forms_bits_in_2d() {
+    use dem_core::ForceForm;
+    let run_form = |threads: usize, form: ForceForm| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut p = Particles::<2>::default();
+            generate(
+                &Fill {
+                    region: Region::Box {
+                        lo: Vect::<2>::new(0.0, 0.0),
+                        hi: Vect::<2>::new(0.2, 0.2),
+                    },
+                    diameter: D_GRAIN,
+                    spread: 0.1,
+                    arrangement: Arrangement::Lattice,
+                    density: 2650.0,
+                    seed: 5,
+                    max_count: None,
+                },
+                &mut p,
+            )
+            .unwrap();
+            let mut rng = Rng::new(13);
+            for k in 0..p.len() {
+                p.radius[k] *= 1.3;
+                p.v[k] = Vect::<2>::new(rng.normal(), rng.normal()) * 0.1;
+                p.omega[k] = nalgebra::Vector3::new(0.0, 0.0, rng.normal() * 20.0);
+            }
+            let cfg = SimConfig {
+                dt: 1.0e-5,
+                skin: 0.1 * D_GRAIN,
+                gravity: Some(Gravity {
+                    g: Vect::<2>::new(0.0, -9.81),
+                }),
+                energy_budget: true,
+                ..Default::default()
+            };
+            let mut floor = Wall::plane("floor", Vect::<2>::zeros(), Vect::<2>::new(0.0, 1.0));
+            floor.lift = Some(Lift {
+                start: 0.0,
+                speed: 0.01,
+            });
+            let mut sim = Simulation::new(cfg, p, vec![floor]).unwrap();
+            sim.set_force_form(form);
+            sim.run(50).unwrap();
+            let fraction = sim.pairs_in_contact() as f64 / sim.neighbors.pi.len() as f64;
+            let p = &sim.particles;
+            let bits: Vec<u64> = p
+                .index_of()
+                .iter()
+                .flat_map(|&k| {
+                    let k = k as usize;
+                    p.x[k]
+                        .iter()
+                        .chain(p.v[k].iter())
+                        .chain(p.omega[k].iter())
+                        .chain(p.f[k].iter())
+                        .chain(p.torque[k].iter())
+                        .map(|c| c.to_bits())
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            (bits, sim.work, fraction, p.len())
+        })
+    };
+    let (sparse, work, fraction, n) = run_form(1, ForceForm::Sparse);
+    assert!(n > 2000, "{n} discs");
+    assert!(
+        fraction > 0.5,
+        "the box must be dense (in contact: {fraction})"
+    );
+    assert!(
+        work.normal_damping != 0.0 && work.wall_input != 0.0,
+        "the budget must book work, the rising floor too: {work:?}"
+    );
+    for t in [1, 2, 3] {
+        let (d, w, _, _) = run_form(t, ForceForm::Dense);
+        assert!(
+            d == sparse,
+            "the 2D dense form on {t} threads differs from the sparse form"
+        );
+        assert_eq!(w, work, "the 2D dense form's works on {t} threads");
+    }
+}
