@@ -146,6 +146,26 @@ fn pair_order_changes_no_bit() {
     });
 }
 
+/// The bits of every particle's x, v, ω, F and torque, in id order (so that states whose arrays
+/// were sorted differently compare equal when their particles do).
+fn state_bits<const D: usize>(sim: &Simulation<D>) -> Vec<u64> {
+    let p = &sim.particles;
+    p.index_of()
+        .iter()
+        .flat_map(|&k| {
+            let k = k as usize;
+            p.x[k]
+                .iter()
+                .chain(p.v[k].iter())
+                .chain(p.omega[k].iter())
+                .chain(p.f[k].iter())
+                .chain(p.torque[k].iter())
+                .map(|c| c.to_bits())
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
 /// The dense form of the force pass (the batched pair kernel, its flushes around the cross
 /// pairs) must give the same bits as the sparse form (the scalar kernel, which every rolling
 /// scene runs), each on any thread count. The pile's lattice is compressed by inflating every
@@ -182,22 +202,8 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
             sim.set_force_form(form);
             sim.run(50).unwrap();
             let fraction = sim.pairs_in_contact() as f64 / sim.neighbors.pi.len() as f64;
-            let idx = sim.particles.index_of();
+            let mut bits = state_bits(&sim);
             let p = &sim.particles;
-            let mut bits: Vec<u64> = idx
-                .iter()
-                .flat_map(|&k| {
-                    let k = k as usize;
-                    p.x[k]
-                        .iter()
-                        .chain(p.v[k].iter())
-                        .chain(p.omega[k].iter())
-                        .chain(p.f[k].iter())
-                        .chain(p.torque[k].iter())
-                        .map(|c| c.to_bits())
-                        .collect::<Vec<_>>()
-                })
-                .collect();
             // Histories by id pair (the list order is the same for any thread count).
             let nl = &sim.neighbors;
             let mut hist: Vec<(u32, u32, [u64; 3])> = (0..nl.pi.len())
@@ -306,23 +312,7 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
             sim.set_force_form(form);
             sim.run(50).unwrap();
             let fraction = sim.pairs_in_contact() as f64 / sim.neighbors.pi.len() as f64;
-            let p = &sim.particles;
-            let bits: Vec<u64> = p
-                .index_of()
-                .iter()
-                .flat_map(|&k| {
-                    let k = k as usize;
-                    p.x[k]
-                        .iter()
-                        .chain(p.v[k].iter())
-                        .chain(p.omega[k].iter())
-                        .chain(p.f[k].iter())
-                        .chain(p.torque[k].iter())
-                        .map(|c| c.to_bits())
-                        .collect::<Vec<_>>()
-                })
-                .collect();
-            (bits, sim.work, fraction, p.len())
+            (state_bits(&sim), sim.work, fraction, sim.particles.len())
         })
     };
     let (sparse, work, fraction, n) = run_form(1, ForceForm::Sparse);
