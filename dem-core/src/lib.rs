@@ -22,6 +22,7 @@ pub mod rng;
 pub mod schedule;
 pub mod sim;
 pub mod timestep;
+mod touching;
 pub mod vector;
 pub mod walls;
 

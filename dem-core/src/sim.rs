@@ -42,6 +42,7 @@ use crate::energy::{EnergyBudget, Work};
 use crate::neighbor::{moved_beyond, owner, partner, NeighborList, WallNear, SORT_CHECK_EVERY};
 use crate::particles::{Particles, INERTIA_FACTOR};
 use crate::schedule::{self, Balance, Plan, Range, Split, BLOCK};
+use crate::touching::{self, Xr};
 use crate::vector::{assert_dim, Vect};
 use crate::walls::{Wall, WallAt, WallShape};
 use crate::{contact, DemError};
@@ -177,44 +178,6 @@ struct Scratch<const D: usize> {
     near: WallNear<D>,
     /// The dense walk's copy of each particle's position and radius, one record each.
     xr: Vec<Xr<D>>,
-}
-
-/// A particle's position and radius in one 32-byte record (in 2D, 24 bytes padded to 32): the
-/// dense walk's contact tests read both for each listed pair, and a partner `j` then costs one
-/// cache line and one bounds check instead of two of each (`x` and `radius` are separate
-/// arrays, [`Particles`]). Copied from them at the start of each dense pass ([`Xr::fill`]), so
-/// the state keeps one form. Against the two arrays, the same bits and 1,099 → 996
-/// instructions per particle-step on the 15k packing at rest, 1,066 → 963 collapsing (its tube
-/// removed), 1 thread, no budget (cachegrind, a throwaway probe).
-#[derive(Clone, Copy, Debug)]
-#[repr(C, align(32))]
-struct Xr<const D: usize> {
-    x: Vect<D>,
-    r: f64,
-}
-
-impl<const D: usize> Default for Xr<D> {
-    fn default() -> Self {
-        Self {
-            x: Vect::<D>::zeros(),
-            r: 0.0,
-        }
-    }
-}
-
-impl<const D: usize> Xr<D> {
-    /// `xr[k]` = (x[k], radius[k]) for every particle, resized to their number.
-    fn fill(xr: &mut Vec<Self>, x: &[Vect<D>], radius: &[f64]) {
-        debug_assert_eq!(x.len(), radius.len());
-        xr.resize(x.len(), Self::default());
-        xr.par_chunks_mut(MIN_LEN)
-            .zip(x.par_chunks(MIN_LEN).zip(radius.par_chunks(MIN_LEN)))
-            .for_each(|(out, (x, r))| {
-                for (o, (x, &r)) in out.iter_mut().zip(x.iter().zip(r)) {
-                    *o = Self { x: *x, r };
-                }
-            });
-    }
 }
 
 /// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
@@ -754,6 +717,7 @@ impl<const D: usize> Simulation<D> {
             Xr::fill(&mut s.xr, x, radius);
         }
         let xr = &s.xr[..];
+        let simd = touching::Simd::detect();
         let t = self.time;
         // Each wall's position and settings at t, once for all particles.
         s.walls_at.clear();
@@ -1104,6 +1068,7 @@ impl<const D: usize> Simulation<D> {
                 bt.len = 0;
             };
             let mut bt = Batch::<D>::default();
+            let mut gd = touching::Group::<D>::default();
             let mut wb = WallBatch::<D>::default();
             let (mut e, mut k, mut c) = (a0, k0, 0);
             while e < a1 {
@@ -1118,55 +1083,49 @@ impl<const D: usize> Simulation<D> {
                 // or a lane's inputs.
                 let mut g0 = k;
                 while g0 < k2 {
-                    let g1 = (g0 + u64::BITS as usize).min(k2);
-                    let (mut hits, mut cross) = (0u64, 0u64);
-                    // Only a group past kc can hold cross pairs (the test, loop-invariant,
-                    // lets the compiler keep it out of the other groups' loop).
-                    let may_cross = g1 > kc;
+                    let g1 = (g0 + touching::GROUP).min(k2);
                     let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
-                    for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
-                        let (i, j) = (i as usize, j as usize);
-                        if may_cross && g0 + b >= kc && i.max(j) >= a1 {
-                            cross |= 1 << b;
-                            continue;
+                    // Geometry::pair's test, on the same values, four pairs at a time where
+                    // the CPU has AVX2 (`touching.rs`).
+                    let mut hits = touching::hits(simd, xr, gi, gj, &mut gd);
+                    // Only a group past kc can hold cross pairs; their bits of `hits` are
+                    // dropped (phase 1 computed them).
+                    let mut cross = 0u64;
+                    if g1 > kc {
+                        for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
+                            if g0 + b >= kc && (i.max(j) as usize) >= a1 {
+                                cross |= 1 << b;
+                            }
                         }
-                        // Geometry::pair's test, on the same values. Not `rsq < radsum²`: a
-                        // NaN goes on to the law, as in Geometry::pair.
-                        let (pa, pb) = (&xr[i], &xr[j]);
-                        let del = pa.x - pb.x;
-                        let radsum = pa.r + pb.r;
-                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                        let hit = !(del.norm_squared() >= radsum * radsum);
-                        hits |= u64::from(hit) << b;
+                        hits &= !cross;
                     }
                     let mut m = hits | cross;
                     while m != 0 {
-                        let kk = g0 + m.trailing_zeros() as usize;
+                        let b = m.trailing_zeros() as usize;
+                        let kk = g0 + b;
                         m &= m - 1;
-                        if (cross >> (kk - g0)) & 1 == 1 {
+                        if (cross >> b) & 1 == 1 {
                             flush(&mut bt, hist, &mut po);
                             cross_owner(kk, mine, &mut c, &mut po, a0);
                             continue;
                         }
                         let q = kk - k0;
-                        // Δx, |Δx|² and the radii again, as pass 1 had them: keeping pass 1's
-                        // values in a 64-entry buffer for this was measured slower (every
-                        // listed pair's stores against the touching pairs' reloads).
+                        // The pair's geometry into the next lane: Δx, |Δx|² and the radii as
+                        // the test computed and read them (`touching::Group`), and its history.
                         let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        let (pa, pb) = (&xr[i], &xr[j]);
-                        let del = pa.x - pb.x;
                         // bt.len < LANES here (a full batch is flushed at once); the mask
                         // only tells the compiler so, sparing the bounds checks.
                         let l = bt.len % LANES;
+                        let b = b % touching::GROUP;
                         bt.slot[l] = q as u32;
                         (bt.i[l], bt.j[l]) = (i as u32, j as u32);
-                        bt.rsq[l] = del.norm_squared();
+                        bt.rsq[l] = gd.rsq[b];
                         let h = hist[q];
                         for c in 0..D {
-                            bt.del[c][l] = del[c];
+                            bt.del[c][l] = gd.del[c][b];
                             bt.s[c][l] = h[c];
                         }
-                        (bt.ri[l], bt.rj[l]) = (pa.r, pb.r);
+                        (bt.ri[l], bt.rj[l]) = (gd.ri[b], gd.rj[b]);
                         bt.len += 1;
                         if bt.len == LANES {
                             flush(&mut bt, hist, &mut po);

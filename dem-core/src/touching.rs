@@ -1,0 +1,403 @@
+//! The dense walk's contact tests: which listed pairs touch, 64 at a time, as the bits of a mask
+//! (`sim.rs`, the dense form of the force pass).
+//!
+//! A pair (i, j) touches when `!(|x_i − x_j|² >= (R_i + R_j)²)`: the test of
+//! [`crate::contact::Geometry::pair`] on the same values, written so that a NaN counts as
+//! touching and goes on to the contact law, which reports it. Each particle's position and
+//! radius are one 32-byte record ([`Xr`]), copied from the state's arrays at the start of the
+//! pass.
+//!
+//! Where the CPU has AVX2 ([`hits`] takes `pulp`'s run-time token) the test takes four pairs at
+//! a time: the four pairs' records are subtracted (and, for the radii, added) as whole
+//! records, then transposed so that each coordinate of the four Δx fills one vector. Every lane
+//! does the scalar test's operations in the scalar test's order — Δx = x_i − x_j,
+//! (Δx₀² + Δx₁²) + Δx₂², R_i + R_j, its square, then "not greater or equal, unordered true" —
+//! and IEEE 754 rounds each the same in any lane width, so both paths give the same bits
+//! (`the_vector_test_gives_the_scalar_tests_bits` below, on random, tangent and non-finite
+//! pairs). The Δx, |Δx|² and radii of each pair are kept for the batch ([`Group`]), so that the
+//! walk does not read the records and subtract again for the pairs that touch.
+//!
+//! Measured against the scalar loop it replaced (which tested one pair at a time and read the
+//! records again for the batch): the same bits, and 996 → 910 instructions per particle-step
+//! on the 15k packing at rest, 1 thread, no budget (cachegrind, a throwaway probe: the
+//! vector test alone 996 → 941, keeping Δx and |Δx|² → 921, the radii too → 910). Wall time
+//! did not resolve the difference on the shared 2-core host it was measured on (interleaved
+//! rounds, the spread between rounds larger than the change).
+
+use crate::vector::Vect;
+use rayon::prelude::*;
+
+/// A particle's position and radius in one 32-byte record: `v[..D]` = x, `v[D]` = R, the rest
+/// +0 (in 2D, 24 bytes of data padded to 32). The dense walk's contact tests read both for
+/// each listed pair, and a partner then costs one cache line and one bounds check instead of
+/// two of each (`x` and `radius` are separate arrays, [`crate::Particles`]); the vector test
+/// loads a record as one 256-bit value. Against the two arrays, the same bits and 1,099 → 996
+/// instructions per particle-step on the 15k packing at rest, 1,066 → 963 collapsing (its tube
+/// removed), 1 thread, no budget (cachegrind, a throwaway probe).
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub(crate) struct Xr<const D: usize> {
+    v: [f64; 4],
+}
+
+/// Records filled per task of [`Xr::fill`] (the particle passes' chunk, `sim.rs` `MIN_LEN`).
+const FILL_CHUNK: usize = 512;
+
+impl<const D: usize> Xr<D> {
+    /// The record of position `x` and radius `r`.
+    #[inline(always)]
+    pub(crate) fn new(x: &Vect<D>, r: f64) -> Self {
+        const {
+            assert!(
+                D < 4,
+                "a record holds at most three coordinates and the radius"
+            )
+        };
+        let mut v = [0.0; 4];
+        v[..D].copy_from_slice(x.as_slice());
+        v[D] = r;
+        Self { v }
+    }
+
+    /// The position.
+    #[inline(always)]
+    pub(crate) fn x(&self) -> Vect<D> {
+        Vect::<D>::from_fn(|c, _| self.v[c])
+    }
+
+    /// The radius.
+    #[inline(always)]
+    pub(crate) fn r(&self) -> f64 {
+        self.v[D]
+    }
+
+    /// `xr[k]` = (x[k], radius[k]) for every particle, resized to their number.
+    pub(crate) fn fill(xr: &mut Vec<Self>, x: &[Vect<D>], radius: &[f64]) {
+        debug_assert_eq!(x.len(), radius.len());
+        xr.resize(x.len(), Self::default());
+        xr.par_chunks_mut(FILL_CHUNK)
+            .zip(x.par_chunks(FILL_CHUNK).zip(radius.par_chunks(FILL_CHUNK)))
+            .for_each(|(out, (x, r))| {
+                for (o, (x, &r)) in out.iter_mut().zip(x.iter().zip(r)) {
+                    *o = Self::new(x, r);
+                }
+            });
+    }
+}
+
+/// The run-time token of the vector test: `Some` where the CPU has AVX2 (and the rest of
+/// x86-64-v3), found once per force pass.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Simd(#[cfg(target_arch = "x86_64")] Option<pulp::x86::V3>);
+
+impl Simd {
+    /// The best the CPU has.
+    pub(crate) fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        return Self(pulp::x86::V3::try_new());
+        #[cfg(not(target_arch = "x86_64"))]
+        Self()
+    }
+
+    /// The scalar test only (for the tests of this module).
+    #[cfg(test)]
+    fn scalar() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        return Self(None);
+        #[cfg(not(target_arch = "x86_64"))]
+        Self()
+    }
+}
+
+/// Pairs per group of [`hits`]: one bit each of a `u64` mask.
+pub(crate) const GROUP: usize = u64::BITS as usize;
+
+/// Δx = x_i − x_j, |Δx|² and the radii of each pair of a group, as the test computed and read
+/// them: for the pairs that touch, the contact law's inputs, which the walk copies into its
+/// batch instead of reading the records and subtracting again.
+#[derive(Clone, Debug)]
+pub(crate) struct Group<const D: usize> {
+    /// Component c of pair b's Δx at `del[c][b]`.
+    pub(crate) del: [[f64; GROUP]; D],
+    /// |Δx|², (Δx₀² + Δx₁²) + Δx₂² (nalgebra's `norm_squared` order).
+    pub(crate) rsq: [f64; GROUP],
+    /// R_i.
+    pub(crate) ri: [f64; GROUP],
+    /// R_j.
+    pub(crate) rj: [f64; GROUP],
+}
+
+impl<const D: usize> Default for Group<D> {
+    fn default() -> Self {
+        Self {
+            del: [[0.0; GROUP]; D],
+            rsq: [0.0; GROUP],
+            ri: [0.0; GROUP],
+            rj: [0.0; GROUP],
+        }
+    }
+}
+
+/// Bit b set when pair (gi[b], gj[b]) touches (at most [`GROUP`] pairs; `gi` and `gj` of one
+/// length), and each pair's Δx and |Δx|² in `g`.
+#[inline(always)]
+pub(crate) fn hits<const D: usize>(
+    simd: Simd,
+    xr: &[Xr<D>],
+    gi: &[u32],
+    gj: &[u32],
+    g: &mut Group<D>,
+) -> u64 {
+    debug_assert!(gi.len() == gj.len() && gi.len() <= GROUP);
+    #[cfg(target_arch = "x86_64")]
+    if let Some(v3) = simd.0 {
+        return v3.vectorize(
+            #[inline(always)]
+            || hits_v3(v3, xr, gi, gj, g),
+        );
+    }
+    let _ = simd;
+    hits_scalar(xr, gi, gj, 0, g)
+}
+
+/// The scalar test of pairs `from..` of the group.
+#[inline(always)]
+fn hits_scalar<const D: usize>(
+    xr: &[Xr<D>],
+    gi: &[u32],
+    gj: &[u32],
+    from: usize,
+    g: &mut Group<D>,
+) -> u64 {
+    let mut hits = 0u64;
+    for (b, (&i, &j)) in gi.iter().zip(gj).enumerate().take(GROUP).skip(from) {
+        let (pa, pb) = (&xr[i as usize], &xr[j as usize]);
+        let del = pa.x() - pb.x();
+        let radsum = pa.r() + pb.r();
+        let rsq = del.norm_squared();
+        for c in 0..D {
+            g.del[c][b] = del[c];
+        }
+        g.rsq[b] = rsq;
+        (g.ri[b], g.rj[b]) = (pa.r(), pb.r());
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let hit = !(rsq >= radsum * radsum);
+        hits |= u64::from(hit) << b;
+    }
+    hits
+}
+
+/// The vector test, four pairs at a time, the last `len % 4` by [`hits_scalar`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn hits_v3<const D: usize>(
+    v3: pulp::x86::V3,
+    xr: &[Xr<D>],
+    gi: &[u32],
+    gj: &[u32],
+    g: &mut Group<D>,
+) -> u64 {
+    use std::arch::x86_64::{__m256d, _CMP_NGE_UQ};
+    let avx = v3.avx;
+    let n = gi.len().min(gj.len());
+    let (gi, gj) = (&gi[..n], &gj[..n]);
+    // Record i − record j, except lane D: R_i + R_j; and the two records.
+    let pair = |i: u32, j: u32| -> [__m256d; 3] {
+        let a: __m256d = pulp::cast(xr[i as usize].v);
+        let b: __m256d = pulp::cast(xr[j as usize].v);
+        let (del, sum) = (avx._mm256_sub_pd(a, b), avx._mm256_add_pd(a, b));
+        let t = if D == 3 {
+            avx._mm256_blend_pd::<0b1000>(del, sum)
+        } else {
+            avx._mm256_blend_pd::<0b0100>(del, sum)
+        };
+        [t, a, b]
+    };
+    // Lane D (the radius) of four records, in order.
+    let radii = |r: [__m256d; 4]| -> __m256d {
+        let (lo, hi) = if D == 3 {
+            (
+                avx._mm256_unpackhi_pd(r[0], r[1]),
+                avx._mm256_unpackhi_pd(r[2], r[3]),
+            )
+        } else {
+            (
+                avx._mm256_unpacklo_pd(r[0], r[1]),
+                avx._mm256_unpacklo_pd(r[2], r[3]),
+            )
+        };
+        avx._mm256_permute2f128_pd::<0x31>(lo, hi)
+    };
+    let mut hits = 0u64;
+    let quads = gi.chunks_exact(4).zip(gj.chunks_exact(4));
+    for (q, (i, j)) in quads.enumerate() {
+        let [t0, a0, b0] = pair(i[0], j[0]);
+        let [t1, a1, b1] = pair(i[1], j[1]);
+        let [t2, a2, b2] = pair(i[2], j[2]);
+        let [t3, a3, b3] = pair(i[3], j[3]);
+        // The 4 × 4 transpose: row c of the result is lane c of t0..t3.
+        let u0 = avx._mm256_unpacklo_pd(t0, t1);
+        let u1 = avx._mm256_unpackhi_pd(t0, t1);
+        let u2 = avx._mm256_unpacklo_pd(t2, t3);
+        let u3 = avx._mm256_unpackhi_pd(t2, t3);
+        let c0 = avx._mm256_permute2f128_pd::<0x20>(u0, u2);
+        let c1 = avx._mm256_permute2f128_pd::<0x20>(u1, u3);
+        let c2 = avx._mm256_permute2f128_pd::<0x31>(u0, u2);
+        let c3 = avx._mm256_permute2f128_pd::<0x31>(u1, u3);
+        let mut rsq = avx._mm256_add_pd(avx._mm256_mul_pd(c0, c0), avx._mm256_mul_pd(c1, c1));
+        let radsum = if D == 3 {
+            rsq = avx._mm256_add_pd(rsq, avx._mm256_mul_pd(c2, c2));
+            c3
+        } else {
+            c2
+        };
+        let store = |to: &mut [f64; GROUP], v: __m256d| {
+            to[4 * q..4 * q + 4].copy_from_slice(&pulp::cast::<__m256d, [f64; 4]>(v));
+        };
+        store(&mut g.del[0], c0);
+        store(&mut g.del[1], c1);
+        if D == 3 {
+            store(&mut g.del[D - 1], c2);
+        }
+        store(&mut g.rsq, rsq);
+        store(&mut g.ri, radii([a0, a1, a2, a3]));
+        store(&mut g.rj, radii([b0, b1, b2, b3]));
+        let hit = avx._mm256_cmp_pd::<_CMP_NGE_UQ>(rsq, avx._mm256_mul_pd(radsum, radsum));
+        hits |= (avx._mm256_movemask_pd(hit) as u64 & 0xf) << (4 * q);
+    }
+    hits | hits_scalar(xr, gi, gj, n - n % 4, g)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// Both paths on the same pairs: random ones (about half touching), ones exactly tangent
+    /// (|Δx| = R_i + R_j on representable values), coincident ones and non-finite ones (NaN
+    /// and ∞ coordinates and radii: a NaN must count as touching, as in `Geometry::pair`).
+    /// Every group length from 0 to 64, so that the scalar tail runs at each remainder. The
+    /// reference is the scalar test written out again here, not either path.
+    fn both_paths_agree<const D: usize>() {
+        let mut rng = Rng::new(7);
+        let n = 200;
+        let mut xr: Vec<Xr<D>> = (0..n)
+            .map(|_| {
+                let x = Vect::<D>::from_fn(|_, _| rng.uniform() * 0.01);
+                Xr::new(&x, 0.002 + 0.001 * rng.uniform())
+            })
+            .collect();
+        // Tangent: particle 1 at distance 0.25 + 0.25 from particle 0, along axis 0.
+        xr[0] = Xr::new(&Vect::<D>::zeros(), 0.25);
+        let mut t = Vect::<D>::zeros();
+        t[0] = 0.5;
+        xr[1] = Xr::new(&t, 0.25);
+        xr[2] = Xr::new(&Vect::<D>::zeros(), 0.0);
+        let mut nan = Vect::<D>::zeros();
+        nan[D - 1] = f64::NAN;
+        xr[3] = Xr::new(&nan, 0.001);
+        xr[4] = Xr::new(&Vect::<D>::from_element(0.005), f64::NAN);
+        xr[5] = Xr::new(&Vect::<D>::from_element(f64::INFINITY), 0.001);
+        let special = [
+            (0, 1),
+            (1, 0),
+            (0, 2),
+            (2, 2),
+            (3, 7),
+            (8, 4),
+            (5, 9),
+            (5, 5),
+        ];
+        let mut pi: Vec<u32> = special.iter().map(|p| p.0).collect();
+        let mut pj: Vec<u32> = special.iter().map(|p| p.1).collect();
+        for _ in 0..500 {
+            pi.push((rng.uniform() * n as f64) as u32 % n as u32);
+            pj.push((rng.uniform() * n as f64) as u32 % n as u32);
+        }
+        let reference = |gi: &[u32], gj: &[u32]| -> u64 {
+            let mut m = 0u64;
+            for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
+                let (a, c) = (&xr[i as usize], &xr[j as usize]);
+                let mut rsq = 0.0;
+                for k in 0..D {
+                    let d = a.v[k] - c.v[k];
+                    rsq += d * d;
+                }
+                let rs = a.v[D] + c.v[D];
+                // Touching: closer than R_i + R_j, or not comparable (a NaN).
+                if matches!(
+                    rsq.partial_cmp(&(rs * rs)),
+                    None | Some(std::cmp::Ordering::Less)
+                ) {
+                    m |= 1 << b;
+                }
+            }
+            m
+        };
+        let (fast, slow) = (Simd::detect(), Simd::scalar());
+        // On a CPU with x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT: this project's CI and bench
+        // hosts) the vector path must be the one compared.
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            let v3 = has!("avx2") && has!("fma") && has!("bmi1") && has!("bmi2") && has!("lzcnt");
+            assert!(!v3 || fast.0.is_some(), "x86-64-v3 not detected");
+        }
+        let mut touching = 0;
+        for len in 0..=GROUP {
+            for start in [0, 3, 64, 200, 436] {
+                let (gi, gj) = (&pi[start..start + len], &pj[start..start + len]);
+                let want = reference(gi, gj);
+                let (mut gs, mut gf) = (Group::<D>::default(), Group::<D>::default());
+                assert_eq!(
+                    hits(slow, &xr, gi, gj, &mut gs),
+                    want,
+                    "scalar, {len} pairs from {start}"
+                );
+                assert_eq!(
+                    hits(fast, &xr, gi, gj, &mut gf),
+                    want,
+                    "vector, {len} pairs from {start}"
+                );
+                // Δx and |Δx|² as Geometry::pair computes them, bit for bit.
+                for b in 0..len {
+                    let (a, c) = (&xr[gi[b] as usize], &xr[gj[b] as usize]);
+                    let del = a.x() - c.x();
+                    let bits = |g: &Group<D>| -> Vec<u64> {
+                        (0..D)
+                            .map(|k| g.del[k][b].to_bits())
+                            .chain([g.rsq[b].to_bits(), g.ri[b].to_bits(), g.rj[b].to_bits()])
+                            .collect()
+                    };
+                    let want: Vec<u64> = del
+                        .iter()
+                        .map(|d| d.to_bits())
+                        .chain([
+                            del.norm_squared().to_bits(),
+                            a.r().to_bits(),
+                            c.r().to_bits(),
+                        ])
+                        .collect();
+                    assert_eq!(bits(&gs), want, "scalar Δx, pair {b} of {len} from {start}");
+                    assert_eq!(bits(&gf), want, "vector Δx, pair {b} of {len} from {start}");
+                }
+                touching += want.count_ones();
+            }
+        }
+        // The tangent pairs and the two points of radius 0 at one place do not touch, a point
+        // inside a sphere does; a NaN coordinate or radius, or ∞ − ∞, touches; an ∞ distance
+        // does not.
+        let g = reference(&pi[..8], &pj[..8]);
+        assert_eq!(g, 0b1011_0100, "{g:08b}");
+        assert!(
+            touching > 1000,
+            "the random pairs must mix both outcomes: {touching}"
+        );
+    }
+
+    #[test]
+    fn the_vector_test_gives_the_scalar_tests_bits() {
+        both_paths_agree::<3>();
+        both_paths_agree::<2>();
+    }
+}
