@@ -51,7 +51,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Minimum number of items a rayon task handles (keeps the task overhead small).
-const MIN_LEN: usize = 512;
+pub(crate) const MIN_LEN: usize = 512;
 
 /// Numerical and physical settings of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -1113,8 +1113,9 @@ impl<const D: usize> Simulation<D> {
                         // The pair's geometry into the next lane: Δx, |Δx|² and the radii as
                         // the test computed and read them (`touching::Group`), and its history.
                         let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        // bt.len < LANES here (a full batch is flushed at once); the mask
-                        // only tells the compiler so, sparing the bounds checks.
+                        // bt.len < LANES here (a full batch is flushed at once), and b < GROUP
+                        // (a bit of the mask); the remainders only tell the compiler so,
+                        // sparing the bounds checks.
                         let l = bt.len % LANES;
                         let b = b % touching::GROUP;
                         bt.slot[l] = q as u32;

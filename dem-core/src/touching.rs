@@ -19,11 +19,13 @@
 //!
 //! Measured against the scalar loop it replaced (which tested one pair at a time and read the
 //! records again for the batch): the same bits, and 996 → 910 instructions per particle-step
-//! on the 15k packing at rest, 1 thread, no budget (cachegrind, a throwaway probe: the
-//! vector test alone 996 → 941, keeping Δx and |Δx|² → 921, the radii too → 910). Wall time
+//! on the 15k packing at rest, 963 → 879 collapsing (its tube removed), 1 thread, no budget
+//! (cachegrind, a throwaway probe; at rest the vector test alone 996 → 941, keeping Δx and
+//! |Δx|² → 921, the radii too → 910). Wall time
 //! did not resolve the difference on the shared 2-core host it was measured on (interleaved
 //! rounds, the spread between rounds larger than the change).
 
+use crate::sim::MIN_LEN;
 use crate::vector::Vect;
 use rayon::prelude::*;
 
@@ -39,9 +41,6 @@ use rayon::prelude::*;
 pub(crate) struct Xr<const D: usize> {
     v: [f64; 4],
 }
-
-/// Records filled per task of [`Xr::fill`] (the particle passes' chunk, `sim.rs` `MIN_LEN`).
-const FILL_CHUNK: usize = 512;
 
 impl<const D: usize> Xr<D> {
     /// The record of position `x` and radius `r`.
@@ -75,8 +74,8 @@ impl<const D: usize> Xr<D> {
     pub(crate) fn fill(xr: &mut Vec<Self>, x: &[Vect<D>], radius: &[f64]) {
         debug_assert_eq!(x.len(), radius.len());
         xr.resize(x.len(), Self::default());
-        xr.par_chunks_mut(FILL_CHUNK)
-            .zip(x.par_chunks(FILL_CHUNK).zip(radius.par_chunks(FILL_CHUNK)))
+        xr.par_chunks_mut(MIN_LEN)
+            .zip(x.par_chunks(MIN_LEN).zip(radius.par_chunks(MIN_LEN)))
             .for_each(|(out, (x, r))| {
                 for (o, (x, &r)) in out.iter_mut().zip(x.iter().zip(r)) {
                     *o = Self::new(x, r);
@@ -139,7 +138,7 @@ impl<const D: usize> Default for Group<D> {
 }
 
 /// Bit b set when pair (gi[b], gj[b]) touches (at most [`GROUP`] pairs; `gi` and `gj` of one
-/// length), and each pair's Δx and |Δx|² in `g`.
+/// length), and each pair's Δx, |Δx|² and radii in `g`.
 #[inline(always)]
 pub(crate) fn hits<const D: usize>(
     simd: Simd,
@@ -336,7 +335,9 @@ mod tests {
         };
         let (fast, slow) = (Simd::detect(), Simd::scalar());
         // On a CPU with x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT: this project's CI and bench
-        // hosts) the vector path must be the one compared.
+        // hosts) the vector path must be the one compared; without it `fast` is the scalar
+        // path and only the scalar path is checked (pulp's V3 also needs SSE4.2, POPCNT and
+        // FXSR, which every CPU with AVX2 has).
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::is_x86_feature_detected as has;
