@@ -6,32 +6,27 @@
 //! the skin, and pairs beyond contact add nothing).
 //! Cost: 6 runs × 2·10⁷ particle-steps, about 30 s optimised on 2 cores.
 
+mod common;
+
 use dem_core::effects::gravity::Gravity;
-use dem_core::packing::{generate, Arrangement, Fill, Region};
+use dem_core::packing::Region;
 use dem_core::rng::Rng;
 use dem_core::walls::{Lift, Wall};
-use dem_core::{Particles, SimConfig, Simulation, Vect};
+use dem_core::{SimConfig, Simulation, Vect};
 
 const D_GRAIN: f64 = 4.0e-3;
 
 fn pile(skin: f64) -> Simulation<3> {
-    let mut p = Particles::<3>::default();
-    generate(
-        &Fill {
-            region: Region::Box {
-                lo: Vect::<3>::new(0.0, 0.0, 0.0),
-                hi: Vect::<3>::new(0.0882, 0.0882, 0.12),
-            },
-            diameter: D_GRAIN,
-            spread: 0.1,
-            arrangement: Arrangement::Lattice,
-            density: 2650.0,
-            seed: 3,
-            max_count: Some(10_000),
+    let mut p = common::sand_lattice(
+        Region::Box {
+            lo: Vect::<3>::new(0.0, 0.0, 0.0),
+            hi: Vect::<3>::new(0.0882, 0.0882, 0.12),
         },
-        &mut p,
-    )
-    .unwrap();
+        D_GRAIN,
+        0.1,
+        3,
+        Some(10_000),
+    );
     assert_eq!(p.len(), 10_000);
     let mut rng = Rng::new(11);
     for k in 0..p.len() {
@@ -52,11 +47,7 @@ fn pile(skin: f64) -> Simulation<3> {
 
 /// Positions ordered by particle id after `steps` steps on `threads` threads.
 fn run(threads: usize, skin: f64, steps: u64) -> (Vec<Vect<3>>, u64, u64) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    common::on_threads(threads, || {
         let mut sim = pile(skin);
         sim.run(steps).unwrap();
         let idx = sim.particles.index_of();
@@ -99,11 +90,7 @@ fn positions_are_bit_identical_for_1_2_3_7_threads_and_independent_of_skin() {
 /// pairs of the schedule are used). Cost: 2 × 300 steps of 10⁴ spheres after 400, about 3 s.
 #[test]
 fn pair_order_changes_no_bit() {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(3)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    common::on_threads(3, || {
         let mut a = pile(0.1 * D_GRAIN);
         a.run(400).unwrap();
         let mut b = a.clone();
@@ -179,11 +166,7 @@ fn state_bits<const D: usize>(sim: &Simulation<D>) -> Vec<u64> {
 fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
     use dem_core::ForceForm;
     let run_form = |threads: usize, form: ForceForm| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
+        common::on_threads(threads, || {
             let base = pile(0.1 * D_GRAIN);
             let mut p = base.particles.clone();
             for k in 0..p.len() {
@@ -266,28 +249,17 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
 fn dense_form_gives_the_sparse_forms_bits_in_2d() {
     use dem_core::ForceForm;
     let run_form = |threads: usize, form: ForceForm| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let mut p = Particles::<2>::default();
-            generate(
-                &Fill {
-                    region: Region::Box {
-                        lo: Vect::<2>::new(0.0, 0.0),
-                        hi: Vect::<2>::new(0.2, 0.2),
-                    },
-                    diameter: D_GRAIN,
-                    spread: 0.1,
-                    arrangement: Arrangement::Lattice,
-                    density: 2650.0,
-                    seed: 5,
-                    max_count: None,
+        common::on_threads(threads, || {
+            let mut p = common::sand_lattice(
+                Region::Box {
+                    lo: Vect::<2>::new(0.0, 0.0),
+                    hi: Vect::<2>::new(0.2, 0.2),
                 },
-                &mut p,
-            )
-            .unwrap();
+                D_GRAIN,
+                0.1,
+                5,
+                None,
+            );
             let mut rng = Rng::new(13);
             for k in 0..p.len() {
                 p.radius[k] *= 1.3;

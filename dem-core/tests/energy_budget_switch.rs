@@ -9,34 +9,29 @@
 //! Stokes drag, and a side wall removed during the run (its contacts' energy is booked).
 //! Cost: 2 runs × 1500 steps × 2000 spheres = 6·10⁶ particle-steps, about 1 s optimised.
 
+mod common;
+
 use dem_core::contact::restitution_damping::DampingModel;
 use dem_core::contact::rolling::RollingModel;
 use dem_core::effects::gravity::Gravity;
 use dem_core::effects::sjkr_cohesion::Sjkr;
 use dem_core::effects::stokes_drag::StokesDrag;
-use dem_core::packing::{generate, Arrangement, Fill, Region};
+use dem_core::packing::Region;
 use dem_core::rng::Rng;
 use dem_core::walls::Wall;
-use dem_core::{Particles, SimConfig, Simulation, Vect};
+use dem_core::{SimConfig, Simulation, Vect};
 
 fn pile(budget: bool) -> Simulation<3> {
-    let mut p = Particles::<3>::default();
-    generate(
-        &Fill {
-            region: Region::Box {
-                lo: Vect::<3>::new(0.0, 0.0, 0.0),
-                hi: Vect::<3>::new(0.04, 0.04, 0.08),
-            },
-            diameter: 4.0e-3,
-            spread: 0.1,
-            arrangement: Arrangement::Lattice,
-            density: 2650.0,
-            seed: 5,
-            max_count: Some(2000),
+    let mut p = common::sand_lattice(
+        Region::Box {
+            lo: Vect::<3>::new(0.0, 0.0, 0.0),
+            hi: Vect::<3>::new(0.04, 0.04, 0.08),
         },
-        &mut p,
-    )
-    .unwrap();
+        4.0e-3,
+        0.1,
+        5,
+        Some(2000),
+    );
     // Random velocities and spins, so that contacts slide and roll from the start.
     let mut rng = Rng::new(9);
     for k in 0..p.len() {

@@ -2,30 +2,25 @@
 //! with the particle, the step and the likely cause (SPEC §2, STYLE rule 8).
 //! Cost: a few thousand steps of 1,000 spheres, well under a second.
 
+mod common;
+
 use dem_core::effects::gravity::Gravity;
-use dem_core::packing::{generate, Arrangement, Fill, Region};
+use dem_core::packing::Region;
 use dem_core::timestep;
 use dem_core::walls::Wall;
-use dem_core::{DemError, Particles, SimConfig, Simulation, Vect};
+use dem_core::{DemError, SimConfig, Simulation, Vect};
 
 fn block(dt: f64) -> Simulation<3> {
-    let mut p = Particles::<3>::default();
-    generate(
-        &Fill {
-            region: Region::Box {
-                lo: Vect::<3>::zeros(),
-                hi: Vect::<3>::new(0.04, 0.04, 0.04),
-            },
-            diameter: 4.0e-3,
-            spread: 0.1,
-            arrangement: Arrangement::Lattice,
-            density: 2650.0,
-            seed: 5,
-            max_count: None,
+    let p = common::sand_lattice(
+        Region::Box {
+            lo: Vect::<3>::zeros(),
+            hi: Vect::<3>::new(0.04, 0.04, 0.04),
         },
-        &mut p,
-    )
-    .unwrap();
+        4.0e-3,
+        0.1,
+        5,
+        None,
+    );
     let b = timestep::bounds(1.0e7, 2650.0, 0.3, 1.8e-3, 1.0);
     let cfg = SimConfig {
         dt,

@@ -16,35 +16,30 @@
 //! Cost: 4 runs × 400 steps of ~2,000 spheres and 2 × 200 steps of 100, about a second
 //! optimised (debug assertions on).
 
+mod common;
+
 use dem_core::effects::gravity::Gravity;
-use dem_core::packing::{generate, Arrangement, Fill, Region};
+use dem_core::packing::Region;
 use dem_core::rng::Rng;
 use dem_core::walls::{Lift, Wall, WallShape};
-use dem_core::{ForceForm, Particles, SimConfig, Simulation, Vect};
+use dem_core::{ForceForm, SimConfig, Simulation, Vect};
 
 const D_GRAIN: f64 = 4.0e-3;
 const R_TUBE: f64 = 0.03;
 
 fn scene() -> Simulation<3> {
-    let mut p = Particles::<3>::default();
-    generate(
-        &Fill {
-            region: Region::Cylinder {
-                center: [0.0, 0.0],
-                radius: R_TUBE,
-                z_lo: 0.0,
-                z_hi: 0.06,
-            },
-            diameter: D_GRAIN,
-            spread: 0.1,
-            arrangement: Arrangement::Lattice,
-            density: 2650.0,
-            seed: 5,
-            max_count: None,
+    let mut p = common::sand_lattice(
+        Region::Cylinder {
+            center: [0.0, 0.0],
+            radius: R_TUBE,
+            z_lo: 0.0,
+            z_hi: 0.06,
         },
-        &mut p,
-    )
-    .unwrap();
+        D_GRAIN,
+        0.1,
+        5,
+        None,
+    );
     // Nearly still, so that the pair list is seldom rebuilt while the walls move.
     let mut rng = Rng::new(17);
     for k in 0..p.len() {
@@ -104,11 +99,7 @@ fn run_scene(
     form: ForceForm,
     steps: u64,
 ) -> (Vec<u64>, dem_core::energy::Work, u64) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    common::on_threads(threads, || {
         sim.set_force_form(form);
         sim.run(steps).unwrap();
         let stride = sim.wall_stride();
@@ -164,23 +155,16 @@ fn culled_walls_give_the_bits_of_testing_every_wall() {
 #[test]
 fn a_wall_that_jumps_away_leaves_no_history_behind() {
     let scene = || {
-        let mut p = Particles::<3>::default();
-        generate(
-            &Fill {
-                region: Region::Box {
-                    lo: Vect::<3>::new(0.0, 0.0, 0.0),
-                    hi: Vect::<3>::new(0.044, 0.044, 0.0044),
-                },
-                diameter: D_GRAIN,
-                spread: 0.0,
-                arrangement: Arrangement::Lattice,
-                density: 2650.0,
-                seed: 1,
-                max_count: None,
+        let mut p = common::sand_lattice(
+            Region::Box {
+                lo: Vect::<3>::new(0.0, 0.0, 0.0),
+                hi: Vect::<3>::new(0.044, 0.044, 0.0044),
             },
-            &mut p,
-        )
-        .unwrap();
+            D_GRAIN,
+            0.0,
+            1,
+            None,
+        );
         let mut rng = Rng::new(3);
         for k in 0..p.len() {
             p.omega[k] = nalgebra::Vector3::new(rng.normal(), rng.normal(), 0.0) * 20.0;
