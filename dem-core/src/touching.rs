@@ -26,7 +26,7 @@
 //! rounds, the spread between rounds larger than the change).
 
 use crate::sim::MIN_LEN;
-use crate::vector::Vect;
+use crate::vector::{assert_dim, Vect};
 use rayon::prelude::*;
 
 /// A particle's position and radius in one 32-byte record: `v[..D]` = x, `v[D]` = R, the rest
@@ -46,12 +46,7 @@ impl<const D: usize> Xr<D> {
     /// The record of position `x` and radius `r`.
     #[inline(always)]
     pub(crate) fn new(x: &Vect<D>, r: f64) -> Self {
-        const {
-            assert!(
-                D < 4,
-                "a record holds at most three coordinates and the radius"
-            )
-        };
+        const { assert_dim::<D>() };
         let mut v = [0.0; 4];
         v[..D].copy_from_slice(x.as_slice());
         v[D] = r;
@@ -147,6 +142,8 @@ pub(crate) fn hits<const D: usize>(
     gj: &[u32],
     g: &mut Group<D>,
 ) -> u64 {
+    // The vector path's lane masks are written for D = 2 and D = 3.
+    const { assert_dim::<D>() };
     debug_assert!(gi.len() == gj.len() && gi.len() <= GROUP);
     #[cfg(target_arch = "x86_64")]
     if let Some(v3) = simd.0 {
