@@ -19,6 +19,7 @@ pub mod neighbor;
 pub mod packing;
 pub mod particles;
 pub mod rng;
+mod scatter;
 pub mod schedule;
 pub mod sim;
 pub mod timestep;

@@ -41,6 +41,7 @@ use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
 use crate::neighbor::{moved_beyond, owner, partner, NeighborList, WallNear, SORT_CHECK_EVERY};
 use crate::particles::{Particles, INERTIA_FACTOR};
+use crate::scatter::{self, Sum};
 use crate::schedule::{self, Balance, Plan, Range, Split, BLOCK};
 use crate::touching::{self, Xr};
 use crate::vector::{assert_dim, Vect};
@@ -178,6 +179,8 @@ struct Scratch<const D: usize> {
     near: WallNear<D>,
     /// The dense walk's copy of each particle's position and radius, one record each.
     xr: Vec<Xr<D>>,
+    /// The dense walk's contact sums of each particle (`scatter.rs`); empty in the sparse form.
+    sums: Vec<Sum>,
 }
 
 /// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
@@ -713,8 +716,11 @@ impl<const D: usize> Simulation<D> {
             ..
         } = &mut self.particles;
         let (x, radius, mass) = (&*x, &*radius, &*mass);
-        if !sparse {
+        if sparse {
+            s.sums.clear();
+        } else {
             Xr::fill(&mut s.xr, x, radius);
+            s.sums.resize(n, Sum::ZERO);
         }
         let xr = &s.xr[..];
         let simd = touching::Simd::detect();
@@ -814,10 +820,17 @@ impl<const D: usize> Simulation<D> {
         let spills = &s.spills;
         // A range's sums start at zero, then take the cross pairs of earlier ranges that reach
         // into it (in range order, each in list order: their order in the serial walk).
+        // The dense form sums the force and n × F_t in `po.sums` (its kick then writes `f` and
+        // `torque`), the sparse form in `po.f` and `po.torque`.
         let start = |task: usize, po: &mut PartsMut<'_, D>| {
             let Range { a0, a1, .. } = plan.range(task);
-            po.f.fill(Vect::<D>::zeros());
-            po.torque.fill(Vector3::zeros());
+            let dense = !sparse;
+            if dense {
+                po.sums.fill(Sum::ZERO);
+            } else {
+                po.f.fill(Vect::<D>::zeros());
+                po.torque.fill(Vector3::zeros());
+            }
             po.parts.fill(PairParts::ZERO);
             po.troll.fill(Vector3::zeros());
             for from in &spills[..task] {
@@ -825,7 +838,12 @@ impl<const D: usize> Simulation<D> {
                     let kk = sp.k as usize;
                     let b = partner(pi, pj, kk);
                     if (a0..a1).contains(&b) {
-                        add_res::<D, R, C>(po, b - a0, b == pi[kk] as usize, &sp.res, budget);
+                        let i_side = b == pi[kk] as usize;
+                        if dense {
+                            add_res_dense::<D, C>(po, b - a0, i_side, &sp.res, budget);
+                        } else {
+                            add_res::<D, R, C>(po, b - a0, i_side, &sp.res, budget);
+                        }
                     }
                 }
             }
@@ -848,7 +866,10 @@ impl<const D: usize> Simulation<D> {
         let walls_block =
             |po: &mut PartsMut<'_, D>, wb: &mut WallBatch<D>, a0: usize, q0: usize, q1: usize| {
                 for q in q0..q1 {
-                    po.torque[q] *= -radius[a0 + q];
+                    let scale = -radius[a0 + q];
+                    for t in &mut po.sums[q].t[..3] {
+                        *t *= scale;
+                    }
                     if budget {
                         po.pp[q][4] = 0.0;
                     }
@@ -862,8 +883,13 @@ impl<const D: usize> Simulation<D> {
                     for l in 0..wb.len.min(LANES) {
                         let q = wb.slot[l] as usize;
                         let force = Vect::<D>::from_fn(|c, _| wb.force[c][l]);
-                        po.f[q] += force;
-                        po.torque[q] -= Vector3::from_fn(|c, _| wb.cross[c][l]) * wb.radius[l];
+                        let sum = &mut po.sums[q];
+                        for c in 0..D {
+                            sum.f[c] += force[c];
+                        }
+                        for c in 0..3 {
+                            sum.t[c] -= wb.cross[c][l] * wb.radius[l];
+                        }
                         if budget {
                             let damping = Vect::<D>::from_fn(|c, _| wb.parts.damping[c][l]);
                             let tangential = Vect::<D>::from_fn(|c, _| wb.parts.tangential[c][l]);
@@ -951,7 +977,8 @@ impl<const D: usize> Simulation<D> {
         // The sparse form's sums of a particle as `kick` takes them: its pair sums, the torque
         // made −R (Σ n × F_t), with its walls added (the dense form adds them in `walls_block`).
         let sums = |a: usize, out: &mut PartsMut<'_, D>, q: usize| {
-            let mut cs = ContactSum::of::<R>(out, q, -radius[a], budget);
+            let torque = out.torque[q] * -radius[a];
+            let mut cs = ContactSum::of::<R>(out, q, out.f[q], torque, budget);
             let wh = &mut out.wh[q * stride..(q + 1) * stride];
             let whr: &mut [Vector3<f64>] = if R::HISTORY {
                 &mut out.whr[q * stride..(q + 1) * stride]
@@ -969,7 +996,12 @@ impl<const D: usize> Simulation<D> {
             |kk: usize, mine: &[Spill<D>], c: &mut usize, po: &mut PartsMut<'_, D>, a0: usize| {
                 if let Some(sp) = mine.get(*c).filter(|sp| sp.k as usize == kk) {
                     let o = owner(kk);
-                    add_res::<D, R, C>(po, o - a0, o == pi[kk] as usize, &sp.res, budget);
+                    let i_side = o == pi[kk] as usize;
+                    if sparse {
+                        add_res::<D, R, C>(po, o - a0, i_side, &sp.res, budget);
+                    } else {
+                        add_res_dense::<D, C>(po, o - a0, i_side, &sp.res, budget);
+                    }
                     *c += 1;
                 }
             };
@@ -1009,45 +1041,43 @@ impl<const D: usize> Simulation<D> {
         // through `walls_block` (batched) instead of `wall_sum` (scalar). The block loop is
         // written out in both walks: a shared helper taking the block's body as a closure gave
         // the same bits but 8 % more instructions per particle-step (callgrind, 15k packing).
-        let walk_dense = |task: usize,
-                          pm: PairsMut<'_, D>,
-                          mut po: PartsMut<'_, D>,
-                          out: &mut f64| {
-            let clock = timed.then(std::time::Instant::now);
-            let Range { a0, a1, k0, k1, kc } = plan.range(task);
-            let mine = &spills[task][..];
-            start(task, &mut po);
-            let (hist, touch) = (pm.hist, pm.touch);
-            let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
-                if bt.len == 0 {
-                    return;
-                }
-                let m = bt.len.min(LANES);
-                // The rest of the inputs, for the lanes kept: from the range's own velocities
-                // and masses, cut to one length (so that one bounds check serves the three).
-                let na = po.v.len();
-                let (v, omega, ms) = (&po.v[..na], &po.omega[..na], &mass[a0..a0 + na]);
-                for l in 0..m {
-                    let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
-                    let vr = v[i] - v[j];
-                    for c in 0..D {
-                        bt.vr[c][l] = vr[c];
+        let walk_dense =
+            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
+                let clock = timed.then(std::time::Instant::now);
+                let Range { a0, a1, k0, k1, kc } = plan.range(task);
+                let mine = &spills[task][..];
+                start(task, &mut po);
+                let (hist, touch) = (pm.hist, pm.touch);
+                let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
+                    if bt.len == 0 {
+                        return;
                     }
-                    for c in 0..3 {
-                        bt.wi[c][l] = omega[i][c];
-                        bt.wj[c][l] = omega[j][c];
+                    let m = bt.len.min(LANES);
+                    // The rest of the inputs, for the lanes kept: from the range's own velocities
+                    // and masses, cut to one length (so that one bounds check serves the three).
+                    let na = po.v.len();
+                    let (v, omega, ms) = (&po.v[..na], &po.omega[..na], &mass[a0..a0 + na]);
+                    for l in 0..m {
+                        let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
+                        let vr = v[i] - v[j];
+                        for c in 0..D {
+                            bt.vr[c][l] = vr[c];
+                        }
+                        for c in 0..3 {
+                            bt.wi[c][l] = omega[i][c];
+                            bt.wj[c][l] = omega[j][c];
+                        }
+                        (bt.mi[l], bt.mj[l]) = (ms[i], ms[j]);
                     }
-                    (bt.mi[l], bt.mj[l]) = (ms[i], ms[j]);
-                }
-                batch::eval(bt, &cp, &slots, dt, update, budget);
-                for l in 0..m {
-                    let q = bt.slot[l] as usize;
-                    let (i, j) = (bt.i[l] as usize, bt.j[l] as usize);
-                    let r = PairRes {
-                        force: Vect::<D>::from_fn(|c, _| bt.force[c][l]),
-                        cross: Vector3::from_fn(|c, _| bt.cross[c][l]),
-                        parts: if budget {
-                            PairParts {
+                    batch::eval(bt, &cp, &slots, dt, update, budget);
+                    // The forces and n × F_t into the sums, lane after lane (`scatter.rs`); each
+                    // sum of the budget's parts is kept in its own array, so adding them in a
+                    // second pass over the lanes keeps their order too.
+                    scatter::scatter(simd, bt, m, a0, po.sums);
+                    if budget {
+                        for l in 0..m {
+                            let (i, j) = (bt.i[l] as usize, bt.j[l] as usize);
+                            let p = PairParts {
                                 damping: Vect::<D>::from_fn(|c, _| bt.parts.damping[c][l]),
                                 tangential: Vect::<D>::from_fn(|c, _| bt.parts.tangential[c][l]),
                                 cohesion: if C::ACTIVE {
@@ -1055,117 +1085,116 @@ impl<const D: usize> Simulation<D> {
                                 } else {
                                     Vect::<D>::zeros()
                                 },
+                            };
+                            add_parts::<D, C>(po, i - a0, true, &p);
+                            add_parts::<D, C>(po, j - a0, false, &p);
+                        }
+                    }
+                    for l in 0..m {
+                        hist[bt.slot[l] as usize] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
+                    }
+                    bt.len = 0;
+                };
+                let mut bt = Batch::<D>::default();
+                let mut gd = touching::Group::<D>::default();
+                let mut wb = WallBatch::<D>::default();
+                let (mut e, mut k, mut c) = (a0, k0, 0);
+                while e < a1 {
+                    let e2 = (e + BLOCK).min(a1);
+                    let k2 = Plan::first_owned(owner, k, k1, e2);
+                    // The block's pairs 64 at a time: first the contact test of each, as one
+                    // bit of `hits` (the cross pairs, computed in phase 1, as bits of `cross`);
+                    // then, in list order, the pairs in contact into the batch's lanes and the
+                    // cross pairs' results (each after a flush, so that the sums keep the list
+                    // order); then the histories of the pairs that left contact reset. A pair
+                    // out of contact costs the test and its `touch` flag, not a history read
+                    // or a lane's inputs.
+                    let mut g0 = k;
+                    while g0 < k2 {
+                        let g1 = (g0 + touching::GROUP).min(k2);
+                        let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
+                        // Geometry::pair's test, on the same values, four pairs at a time where
+                        // the CPU has AVX2 (`touching.rs`).
+                        let mut hits = touching::hits(simd, xr, gi, gj, &mut gd);
+                        // Only a group past kc can hold cross pairs; their bits of `hits` are
+                        // dropped (phase 1 computed them).
+                        let mut cross = 0u64;
+                        if g1 > kc {
+                            for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
+                                if g0 + b >= kc && (i.max(j) as usize) >= a1 {
+                                    cross |= 1 << b;
+                                }
                             }
-                        } else {
-                            PairParts::ZERO
-                        },
-                        roll: Vector3::zeros(),
-                    };
-                    add_res::<D, R, C>(po, i - a0, true, &r, budget);
-                    add_res::<D, R, C>(po, j - a0, false, &r, budget);
-                    hist[q] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
+                            hits &= !cross;
+                        }
+                        let mut m = hits | cross;
+                        while m != 0 {
+                            let b = m.trailing_zeros() as usize;
+                            let kk = g0 + b;
+                            m &= m - 1;
+                            if (cross >> b) & 1 == 1 {
+                                flush(&mut bt, hist, &mut po);
+                                cross_owner(kk, mine, &mut c, &mut po, a0);
+                                continue;
+                            }
+                            let q = kk - k0;
+                            // The pair's geometry into the next lane: Δx, |Δx|² and the radii as
+                            // the test computed and read them (`touching::Group`), and its history.
+                            let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                            // bt.len < LANES here (a full batch is flushed at once), and b < GROUP
+                            // (a bit of the mask); the remainders only tell the compiler so,
+                            // sparing the bounds checks.
+                            let l = bt.len % LANES;
+                            let b = b % touching::GROUP;
+                            bt.slot[l] = q as u32;
+                            (bt.i[l], bt.j[l]) = (i as u32, j as u32);
+                            bt.rsq[l] = gd.rsq[b];
+                            let h = hist[q];
+                            for c in 0..D {
+                                bt.del[c][l] = gd.del[c][b];
+                                bt.s[c][l] = h[c];
+                            }
+                            (bt.ri[l], bt.rj[l]) = (gd.ri[b], gd.rj[b]);
+                            bt.len += 1;
+                            if bt.len == LANES {
+                                flush(&mut bt, hist, &mut po);
+                            }
+                        }
+                        // A pair whose history may be non-zero (touching at its last pass, or a
+                        // cross pair, whose history phase 1 keeps) and that is out of contact
+                        // now resets it to +0, as `reset_history`; the flags then say which
+                        // pairs touch (or are cross pairs) now. The history of a pair not
+                        // flagged and not a cross pair is +0 already (one that became a cross
+                        // pair at this step's cuts may have had its history written by phase 1,
+                        // and is flagged now). The flags go to and from a mask eight at a
+                        // time (`flag_mask`, `set_flags`): only the pairs that left contact are
+                        // visited one by one.
+                        let now = hits | cross;
+                        let (fl, h) = (&mut touch[g0 - k0..g1 - k0], &mut hist[g0 - k0..g1 - k0]);
+                        let mut gone = flag_mask(fl) & !now;
+                        while gone != 0 {
+                            h[gone.trailing_zeros() as usize] = Vect::<D>::zeros();
+                            gone &= gone - 1;
+                        }
+                        set_flags(fl, now);
+                        g0 = g1;
+                    }
+                    flush(&mut bt, hist, &mut po);
+                    k = k2;
+                    walls_block(&mut po, &mut wb, a0, e - a0, e2 - a0);
+                    for a in e..e2 {
+                        let q = a - a0;
+                        let sum = &po.sums[q];
+                        let mut cs = ContactSum::of::<R>(&po, q, sum.force(), sum.torque(), budget);
+                        if budget {
+                            cs.wall_in = po.pp[q][4];
+                        }
+                        kick(a, &mut po, q, &cs);
+                    }
+                    e = e2;
                 }
-                bt.len = 0;
+                *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
             };
-            let mut bt = Batch::<D>::default();
-            let mut gd = touching::Group::<D>::default();
-            let mut wb = WallBatch::<D>::default();
-            let (mut e, mut k, mut c) = (a0, k0, 0);
-            while e < a1 {
-                let e2 = (e + BLOCK).min(a1);
-                let k2 = Plan::first_owned(owner, k, k1, e2);
-                // The block's pairs 64 at a time: first the contact test of each, as one
-                // bit of `hits` (the cross pairs, computed in phase 1, as bits of `cross`);
-                // then, in list order, the pairs in contact into the batch's lanes and the
-                // cross pairs' results (each after a flush, so that the sums keep the list
-                // order); then the histories of the pairs that left contact reset. A pair
-                // out of contact costs the test and its `touch` flag, not a history read
-                // or a lane's inputs.
-                let mut g0 = k;
-                while g0 < k2 {
-                    let g1 = (g0 + touching::GROUP).min(k2);
-                    let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
-                    // Geometry::pair's test, on the same values, four pairs at a time where
-                    // the CPU has AVX2 (`touching.rs`).
-                    let mut hits = touching::hits(simd, xr, gi, gj, &mut gd);
-                    // Only a group past kc can hold cross pairs; their bits of `hits` are
-                    // dropped (phase 1 computed them).
-                    let mut cross = 0u64;
-                    if g1 > kc {
-                        for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
-                            if g0 + b >= kc && (i.max(j) as usize) >= a1 {
-                                cross |= 1 << b;
-                            }
-                        }
-                        hits &= !cross;
-                    }
-                    let mut m = hits | cross;
-                    while m != 0 {
-                        let b = m.trailing_zeros() as usize;
-                        let kk = g0 + b;
-                        m &= m - 1;
-                        if (cross >> b) & 1 == 1 {
-                            flush(&mut bt, hist, &mut po);
-                            cross_owner(kk, mine, &mut c, &mut po, a0);
-                            continue;
-                        }
-                        let q = kk - k0;
-                        // The pair's geometry into the next lane: Δx, |Δx|² and the radii as
-                        // the test computed and read them (`touching::Group`), and its history.
-                        let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                        // bt.len < LANES here (a full batch is flushed at once), and b < GROUP
-                        // (a bit of the mask); the remainders only tell the compiler so,
-                        // sparing the bounds checks.
-                        let l = bt.len % LANES;
-                        let b = b % touching::GROUP;
-                        bt.slot[l] = q as u32;
-                        (bt.i[l], bt.j[l]) = (i as u32, j as u32);
-                        bt.rsq[l] = gd.rsq[b];
-                        let h = hist[q];
-                        for c in 0..D {
-                            bt.del[c][l] = gd.del[c][b];
-                            bt.s[c][l] = h[c];
-                        }
-                        (bt.ri[l], bt.rj[l]) = (gd.ri[b], gd.rj[b]);
-                        bt.len += 1;
-                        if bt.len == LANES {
-                            flush(&mut bt, hist, &mut po);
-                        }
-                    }
-                    // A pair whose history may be non-zero (touching at its last pass, or a
-                    // cross pair, whose history phase 1 keeps) and that is out of contact
-                    // now resets it to +0, as `reset_history`; the flags then say which
-                    // pairs touch (or are cross pairs) now. The history of a pair not
-                    // flagged and not a cross pair is +0 already (one that became a cross
-                    // pair at this step's cuts may have had its history written by phase 1,
-                    // and is flagged now). The flags go to and from a mask eight at a
-                    // time (`flag_mask`, `set_flags`): only the pairs that left contact are
-                    // visited one by one.
-                    let now = hits | cross;
-                    let (fl, h) = (&mut touch[g0 - k0..g1 - k0], &mut hist[g0 - k0..g1 - k0]);
-                    let mut gone = flag_mask(fl) & !now;
-                    while gone != 0 {
-                        h[gone.trailing_zeros() as usize] = Vect::<D>::zeros();
-                        gone &= gone - 1;
-                    }
-                    set_flags(fl, now);
-                    g0 = g1;
-                }
-                flush(&mut bt, hist, &mut po);
-                k = k2;
-                walls_block(&mut po, &mut wb, a0, e - a0, e2 - a0);
-                for a in e..e2 {
-                    let q = a - a0;
-                    let mut cs = ContactSum::of::<R>(&po, q, 1.0, budget);
-                    if budget {
-                        cs.wall_in = po.pp[q][4];
-                    }
-                    kick(a, &mut po, q, &cs);
-                }
-                e = e2;
-            }
-            *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
-        };
         // The dense form's flags of the histories that may be non-zero, from the histories
         // when not known (the first dense pass after a rebuild, a reorder, a load or a pass
         // of the sparse form, which does not keep them).
@@ -1194,6 +1223,7 @@ impl<const D: usize> Simulation<D> {
             },
             pp: &mut s.part_power,
             proll: &mut s.part_roll,
+            sums: &mut s.sums,
             stride,
         };
         let times = &mut s.task_out;
@@ -1482,29 +1512,60 @@ fn add_res<const D: usize, R: Rolling, C: Cohesion>(
         if R::ACTIVE {
             po.troll[q] -= r.roll;
         }
-        if budget {
-            let b = &mut po.parts[q];
-            b.damping += r.parts.damping;
-            b.tangential += r.parts.tangential;
-            if C::ACTIVE {
-                b.cohesion += r.parts.cohesion;
-            }
-        }
     } else {
         po.f[q] -= r.force;
         if R::ACTIVE {
             po.troll[q] += r.roll;
         }
-        if budget {
-            let b = &mut po.parts[q];
-            b.damping -= r.parts.damping;
-            b.tangential -= r.parts.tangential;
-            if C::ACTIVE {
-                b.cohesion -= r.parts.cohesion;
-            }
-        }
+    }
+    if budget {
+        add_parts::<D, C>(po, q, i_side, &r.parts);
     }
     po.torque[q] += r.cross;
+}
+
+/// [`add_res`] for the dense form (no rolling model): the force and n × F_t into the slot's
+/// [`Sum`], the budget's parts as there.
+#[inline(always)]
+fn add_res_dense<const D: usize, C: Cohesion>(
+    po: &mut PartsMut<'_, D>,
+    q: usize,
+    i_side: bool,
+    r: &PairRes<D>,
+    budget: bool,
+) {
+    if i_side {
+        po.sums[q].add_i(&r.force, &r.cross);
+    } else {
+        po.sums[q].add_j(&r.force, &r.cross);
+    }
+    if budget {
+        add_parts::<D, C>(po, q, i_side, &r.parts);
+    }
+}
+
+/// The budget's parts of a pair's force added to its i (+) or its j (−), as in [`add_res`].
+#[inline(always)]
+fn add_parts<const D: usize, C: Cohesion>(
+    po: &mut PartsMut<'_, D>,
+    q: usize,
+    i_side: bool,
+    p: &PairParts<D>,
+) {
+    let b = &mut po.parts[q];
+    if i_side {
+        b.damping += p.damping;
+        b.tangential += p.tangential;
+        if C::ACTIVE {
+            b.cohesion += p.cohesion;
+        }
+    } else {
+        b.damping -= p.damping;
+        b.tangential -= p.tangential;
+        if C::ACTIVE {
+            b.cohesion -= p.cohesion;
+        }
+    }
 }
 
 /// The flags `t` (each 0 or 1, at most 64) as the bits of a mask, flag b at bit b: eight
@@ -1600,6 +1661,8 @@ struct PartsMut<'a, const D: usize> {
     whr: &'a mut [Vector3<f64>],
     pp: &'a mut [[f64; 5]],
     proll: &'a mut [f64],
+    /// The dense form's sums of the force and n × F_t (empty in the sparse form).
+    sums: &'a mut [Sum],
     stride: usize,
 }
 
@@ -1616,6 +1679,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
         let (r0, r1) = split_used(self.whr, at * st);
         let (p0, p1) = split_used(self.pp, at);
         let (q0, q1) = split_used(self.proll, at);
+        let (s0, s1) = split_used(self.sums, at);
         (
             Self {
                 v: v0,
@@ -1628,6 +1692,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 whr: r0,
                 pp: p0,
                 proll: q0,
+                sums: s0,
                 stride: st,
             },
             Self {
@@ -1641,6 +1706,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 whr: r1,
                 pp: p1,
                 proll: q1,
+                sums: s1,
                 stride: st,
             },
         )
@@ -1757,18 +1823,24 @@ fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
 }
 
 impl<const D: usize> ContactSum<D> {
-    /// The pair sums of slot `q` of `sums` (the torque times `scale`), the parts with the
-    /// budget, no wall power yet.
+    /// The sums of slot `q` of `sums`: the force `f` and torque `torque` given, the rolling
+    /// torque and (with the budget) the parts from `sums`, no wall power yet.
     #[inline(always)]
-    fn of<R: Rolling>(sums: &PartsMut<'_, D>, q: usize, scale: f64, budget: bool) -> Self {
+    fn of<R: Rolling>(
+        sums: &PartsMut<'_, D>,
+        q: usize,
+        f: Vect<D>,
+        torque: Vector3<f64>,
+        budget: bool,
+    ) -> Self {
         let parts = if budget {
             sums.parts[q]
         } else {
             PairParts::ZERO
         };
         ContactSum {
-            f: sums.f[q],
-            torque: sums.torque[q] * scale,
+            f,
+            torque,
             troll: if R::ACTIVE {
                 sums.troll[q]
             } else {

@@ -93,9 +93,30 @@ impl Simd {
         Self()
     }
 
-    /// The scalar test only (for the tests of this module).
+    /// The AVX2 token, where the CPU has it.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn v3(self) -> Option<pulp::x86::V3> {
+        self.0
+    }
+
+    /// For the tests of the vector paths: on a CPU with x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT:
+    /// this project's CI and bench hosts) [`Simd::detect`] must find the vector path, so that
+    /// it is the one compared; without it only the scalar path is checked (pulp's V3 also
+    /// needs SSE4.2, POPCNT and FXSR, which every CPU with AVX2 has).
     #[cfg(test)]
-    fn scalar() -> Self {
+    pub(crate) fn assert_detected() {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            let v3 = has!("avx2") && has!("fma") && has!("bmi1") && has!("bmi2") && has!("lzcnt");
+            assert!(!v3 || Self::detect().0.is_some(), "x86-64-v3 not detected");
+        }
+    }
+
+    /// The scalar paths only (for the tests of the vector paths).
+    #[cfg(test)]
+    pub(crate) fn scalar() -> Self {
         #[cfg(target_arch = "x86_64")]
         return Self(None);
         #[cfg(not(target_arch = "x86_64"))]
@@ -331,16 +352,7 @@ mod tests {
             m
         };
         let (fast, slow) = (Simd::detect(), Simd::scalar());
-        // On a CPU with x86-64-v3 (AVX2, FMA, BMI1/2, LZCNT: this project's CI and bench
-        // hosts) the vector path must be the one compared; without it `fast` is the scalar
-        // path and only the scalar path is checked (pulp's V3 also needs SSE4.2, POPCNT and
-        // FXSR, which every CPU with AVX2 has).
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::is_x86_feature_detected as has;
-            let v3 = has!("avx2") && has!("fma") && has!("bmi1") && has!("bmi2") && has!("lzcnt");
-            assert!(!v3 || fast.0.is_some(), "x86-64-v3 not detected");
-        }
+        Simd::assert_detected();
         let mut touching = 0;
         for len in 0..=GROUP {
             for start in [0, 3, 64, 200, 436] {
