@@ -1102,22 +1102,20 @@ impl<const D: usize> Simulation<D> {
                 while e < a1 {
                     let e2 = (e + BLOCK).min(a1);
                     let k2 = Plan::first_owned(owner, k, k1, e2);
-                    // The block's pairs 64 at a time: first the contact test of each, as one
-                    // bit of `hits` (the cross pairs, computed in phase 1, as bits of `cross`);
-                    // then, in list order, the pairs in contact into the batch's lanes and the
-                    // cross pairs' results (each after a flush, so that the sums keep the list
+                    // The block's pairs 64 at a time: the contact test of each, as one bit of
+                    // `hits` (the cross pairs, computed in phase 1, as bits of `cross`), and,
+                    // in list order, the pairs in contact into the batch's lanes and the cross
+                    // pairs' results (each after a flush, so that the sums keep the list
                     // order); then the histories of the pairs that left contact reset. A pair
-                    // out of contact costs the test and its `touch` flag, not a history read
-                    // or a lane's inputs.
+                    // out of contact costs the test and its `touch` flag, not a lane. The
+                    // batch keeps four lanes free between pairs (`touching::pack` stores four
+                    // at once), so it is flushed at 61 lanes or more: where a batch ends does
+                    // not change any bit, only the order of the sums would.
                     let mut g0 = k;
                     while g0 < k2 {
                         let g1 = (g0 + touching::GROUP).min(k2);
                         let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
-                        // Geometry::pair's test, on the same values, four pairs at a time where
-                        // the CPU has AVX2 (`touching.rs`).
-                        let mut hits = touching::hits(simd, xr, gi, gj, &mut gd);
-                        // Only a group past kc can hold cross pairs; their bits of `hits` are
-                        // dropped (phase 1 computed them).
+                        // Only a group past kc can hold cross pairs (phase 1 computed them).
                         let mut cross = 0u64;
                         if g1 > kc {
                             for (b, (&i, &j)) in gi.iter().zip(gj).enumerate() {
@@ -1125,41 +1123,54 @@ impl<const D: usize> Simulation<D> {
                                     cross |= 1 << b;
                                 }
                             }
-                            hits &= !cross;
                         }
-                        let mut m = hits | cross;
-                        while m != 0 {
-                            let b = m.trailing_zeros() as usize;
-                            let kk = g0 + b;
-                            m &= m - 1;
-                            if (cross >> b) & 1 == 1 {
-                                flush(&mut bt, hist, &mut po);
-                                cross_owner(kk, mine, &mut c, &mut po, a0);
-                                continue;
+                        // Geometry::pair's test, on the same values, four pairs at a time where the
+                        // CPU has AVX2 (`touching.rs`). Without cross pairs the touching ones go
+                        // straight into the batch (`touching::pack`).
+                        let hits = if cross == 0 {
+                            let mut out =
+                                |bt: &mut Batch<D>, hist: &mut [Vect<D>]| flush(bt, hist, &mut po);
+                            touching::pack(simd, xr, gi, gj, g0 - k0, hist, &mut bt, &mut out)
+                        } else {
+                            // The cross pairs' bits of the test are dropped.
+                            let hits = touching::hits(simd, xr, gi, gj, &mut gd) & !cross;
+                            let mut m = hits | cross;
+                            while m != 0 {
+                                let b = m.trailing_zeros() as usize;
+                                let kk = g0 + b;
+                                m &= m - 1;
+                                if (cross >> b) & 1 == 1 {
+                                    flush(&mut bt, hist, &mut po);
+                                    cross_owner(kk, mine, &mut c, &mut po, a0);
+                                    continue;
+                                }
+                                let q = kk - k0;
+                                // The pair's geometry into the next lane: Δx, |Δx|² and the radii
+                                // as the test computed and read them (`touching::Group`), and its
+                                // history.
+                                let (i, j) = (pi[kk] as usize, pj[kk] as usize);
+                                // bt.len < LANES here (a batch is flushed with four lanes left),
+                                // and b < GROUP (a bit of the mask); the remainders only tell the
+                                // compiler so, sparing the bounds checks.
+                                let l = bt.len % LANES;
+                                let b = b % touching::GROUP;
+                                bt.slot[l] = q as u32;
+                                (bt.i[l], bt.j[l]) = (i as u32, j as u32);
+                                bt.rsq[l] = gd.rsq[b];
+                                let h = hist[q];
+                                for c in 0..D {
+                                    bt.del[c][l] = gd.del[c][b];
+                                    bt.s[c][l] = h[c];
+                                }
+                                (bt.ri[l], bt.rj[l]) = (gd.ri[b], gd.rj[b]);
+                                bt.len += 1;
+                                // Four lanes kept free, as `touching::pack` needs.
+                                if bt.len > LANES - 4 {
+                                    flush(&mut bt, hist, &mut po);
+                                }
                             }
-                            let q = kk - k0;
-                            // The pair's geometry into the next lane: Δx, |Δx|² and the radii as
-                            // the test computed and read them (`touching::Group`), and its history.
-                            let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                            // bt.len < LANES here (a full batch is flushed at once), and b < GROUP
-                            // (a bit of the mask); the remainders only tell the compiler so,
-                            // sparing the bounds checks.
-                            let l = bt.len % LANES;
-                            let b = b % touching::GROUP;
-                            bt.slot[l] = q as u32;
-                            (bt.i[l], bt.j[l]) = (i as u32, j as u32);
-                            bt.rsq[l] = gd.rsq[b];
-                            let h = hist[q];
-                            for c in 0..D {
-                                bt.del[c][l] = gd.del[c][b];
-                                bt.s[c][l] = h[c];
-                            }
-                            (bt.ri[l], bt.rj[l]) = (gd.ri[b], gd.rj[b]);
-                            bt.len += 1;
-                            if bt.len == LANES {
-                                flush(&mut bt, hist, &mut po);
-                            }
-                        }
+                            hits
+                        };
                         // A pair whose history may be non-zero (touching at its last pass, or a
                         // cross pair, whose history phase 1 keeps) and that is out of contact
                         // now resets it to +0, as `reset_history`; the flags then say which
