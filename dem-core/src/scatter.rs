@@ -4,8 +4,8 @@
 //!
 //! Pair (i, j) adds +F to i's force and −F to j's, and n × F_t to both torques (the step later
 //! makes the torque −R (Σ n × F_t)). The sums are read and written once per touching pair and
-//! side, so the particle arrays' layout (`Vect<D>` and `Vector3`, 24 bytes each) costs three
-//! loads, three additions and three stores per vector. In a [`Sum`] each vector is padded to a
+//! side, so the particle arrays' layout (`Vect<D>` and `Vector3`, 8 bytes per component) costs
+//! a load, an addition and a store per component. In a [`Sum`] each vector is padded to a
 //! 256-bit value (the padding stays +0), so where the CPU has AVX2 (`pulp`'s run-time token,
 //! as in [`crate::touching`]) a vector's update is one load, one addition and one store; the
 //! batch's results, in structure-of-arrays form, are transposed four lanes at a time into such

@@ -1110,7 +1110,8 @@ impl<const D: usize> Simulation<D> {
                     // out of contact costs the test and its `touch` flag, not a lane. The
                     // batch keeps four lanes free between pairs (`touching::pack` stores four
                     // at once), so it is flushed at 61 lanes or more: where a batch ends does
-                    // not change any bit, only the order of the sums would.
+                    // not change any bit (each lane's law reads only its own inputs, and the sums
+                    // take the lanes in order across batches).
                     let mut g0 = k;
                     while g0 < k2 {
                         let g1 = (g0 + touching::GROUP).min(k2);
@@ -1149,9 +1150,10 @@ impl<const D: usize> Simulation<D> {
                                 // as the test computed and read them (`touching::Group`), and its
                                 // history.
                                 let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                                // bt.len < LANES here (a batch is flushed with four lanes left),
-                                // and b < GROUP (a bit of the mask); the remainders only tell the
-                                // compiler so, sparing the bounds checks.
+                                // bt.len < LANES here (a batch is flushed once it has fewer
+                                // than four lanes free), and b < GROUP (a bit of the mask); the
+                                // remainders only tell the compiler so, sparing the bounds
+                                // checks.
                                 let l = bt.len % LANES;
                                 let b = b % touching::GROUP;
                                 bt.slot[l] = q as u32;
@@ -1506,8 +1508,9 @@ struct WallsIn<'a, const D: usize> {
     budget: bool,
 }
 
-/// Adds a pair's result to one of its particles (`q` within the range of `po`): the pair's i
-/// receives +F and −M, its j −F and +M; both n × F_t. Always inlined: it runs twice per
+/// Adds a pair's result to one of its particles (`q` within the range of `po`), in the sparse
+/// form (the dense form's is [`add_res_dense`]): the pair's i receives +F and −M, its j −F and
+/// +M; both n × F_t. Always inlined: it runs twice per
 /// touching pair, and a call costs about as much as the additions. Without a cohesion model
 /// the cohesion parts are ±0 and their sums stay +0 from the start, so they are not added.
 #[inline(always)]
@@ -1654,8 +1657,9 @@ impl<const D: usize> Split for PairsMut<'_, D> {
 }
 
 /// Per-particle sums and outputs of a contiguous run of particles (the unused budget and
-/// rolling arrays empty). `f` and `torque` hold the pair sums (the force and n × F_t) until
-/// the particle kernel replaces them by the particle's force and torque.
+/// rolling arrays empty). The pair sums (the force and n × F_t) are held by `f` and `torque`
+/// in the sparse form, by `sums` in the dense form, until the particle kernel writes the
+/// particle's force and torque to `f` and `torque`.
 struct PartsMut<'a, const D: usize> {
     /// Velocities and angular velocities: read by the range's laws, then advanced by the
     /// second half kick of velocity Verlet once the particle's force is complete.

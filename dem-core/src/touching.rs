@@ -90,8 +90,9 @@ impl<const D: usize> Xr<D> {
     }
 }
 
-/// The run-time token of the vector test: `Some` where the CPU has AVX2 (and the rest of
-/// x86-64-v3), found once per force pass.
+/// The run-time token of the dense walk's vector paths (the tests, [`pack`] and
+/// [`crate::scatter`]): `Some` where the CPU has AVX2 (and the rest of x86-64-v3), found once
+/// per force pass.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Simd(#[cfg(target_arch = "x86_64")] Option<pulp::x86::V3>);
 
@@ -140,7 +141,8 @@ pub(crate) const GROUP: usize = u64::BITS as usize;
 
 /// Δx = x_i − x_j, |Δx|² and the radii of each pair of a group, as the test computed and read
 /// them: for the pairs that touch, the contact law's inputs, which the walk copies into its
-/// batch instead of reading the records and subtracting again.
+/// batch (in a group with cross pairs; [`pack`] in the others) instead of reading the records
+/// and subtracting again.
 #[derive(Clone, Debug)]
 pub(crate) struct Group<const D: usize> {
     /// Component c of pair b's Δx at `del[c][b]`.
@@ -323,7 +325,7 @@ fn hits_v3<const D: usize>(
 /// (`q0 + b` for pair b), particles, Δx, |Δx|², radii (as the test computed and read them)
 /// and history (`hist[slot]`), `bt` handed to `flush` (which empties it) whenever fewer than
 /// four lanes are left; the touching pairs as the bits of the result, as [`hits`] gives them.
-/// The batch must have four lanes free on entry, and has four free on return.
+/// The batch has four lanes free on return (and is flushed first if it has fewer on entry).
 ///
 /// Where the CPU has AVX2 each four pairs' results are left-packed (the touching lanes moved
 /// to the front, in order, by one permutation from [`PACK`]) and stored whole at the batch's
@@ -331,7 +333,6 @@ fn hits_v3<const D: usize>(
 /// nor copy each pair's values from a [`Group`]. Data movement only: the same values as
 /// [`hits`] then the copy.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn pack<const D: usize>(
     simd: Simd,
     xr: &[Xr<D>],
@@ -344,7 +345,9 @@ pub(crate) fn pack<const D: usize>(
 ) -> u64 {
     const { assert_dim::<D>() };
     debug_assert!(gi.len() == gj.len() && gi.len() <= GROUP);
-    debug_assert!(bt.len + 4 <= LANES, "a batch must have four lanes free");
+    // Four lanes free on entry (the walk keeps them free; this makes sure), and after each
+    // pair or four pairs below.
+    keep_four_free(hist, bt, flush);
     #[cfg(target_arch = "x86_64")]
     if let Some(v3) = simd.0 {
         return v3.vectorize(
@@ -371,7 +374,6 @@ fn keep_four_free<const D: usize>(
 
 /// The scalar [`pack`] of pairs `from..` of the group.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn pack_scalar<const D: usize>(
     xr: &[Xr<D>],
     gi: &[u32],
@@ -413,6 +415,7 @@ fn pack_scalar<const D: usize>(
 /// lanes (result lane p ← the p-th set lane, as its two 32-bit halves), `PACK[m][8..]` for
 /// two groups of four 32-bit lanes (lane p ← the p-th set lane, lane 4 + p ← lane 4 + the p-th
 /// set lane). The lanes past the number set take lane 0 or 4: stored, never read.
+#[cfg(any(target_arch = "x86_64", test))]
 static PACK: [[u32; 16]; 16] = {
     let mut t = [[0u32; 16]; 16];
     let mut m = 0;
@@ -470,7 +473,6 @@ fn histories<const D: usize>(v3: pulp::x86::V3, h: &[Vect<D>]) -> [std::arch::x8
 /// The vector [`pack`], four pairs at a time, the last `len % 4` by [`pack_scalar`].
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn pack_v3<const D: usize>(
     v3: pulp::x86::V3,
     xr: &[Xr<D>],
@@ -693,9 +695,16 @@ mod tests {
                     let q0 = start + 7;
                     let mut bt = Batch::<D>::default();
                     let mut want = Vec::new();
+                    // Lanes already there, every field distinct.
                     for l in 0..fill {
-                        bt.slot[l] = 1000 + l as u32;
-                        bt.del[0][l] = l as f64;
+                        let u = l as u32;
+                        (bt.slot[l], bt.i[l], bt.j[l]) = (1000 + u, 2000 + u, 3000 + u);
+                        let f = l as f64;
+                        for c in 0..D {
+                            bt.del[c][l] = f + 0.125 * c as f64;
+                            bt.s[c][l] = -f - 0.25 * c as f64;
+                        }
+                        (bt.rsq[l], bt.ri[l], bt.rj[l]) = (f * 3.0, f * 5.0, f * 7.0);
                         want.push(lane(&bt, l));
                     }
                     bt.len = fill;
@@ -710,7 +719,9 @@ mod tests {
                         want.push(v);
                     }
                     let mut got = Vec::new();
-                    let mut flush = |bt: &mut Batch<D>, _: &mut [Vect<D>]| {
+                    let n_hist = hist.len();
+                    let mut flush = |bt: &mut Batch<D>, h: &mut [Vect<D>]| {
+                        assert_eq!(h.len(), n_hist, "flush must get the caller's histories");
                         got.extend((0..bt.len).map(|l| lane(bt, l)));
                         bt.len = 0;
                     };
