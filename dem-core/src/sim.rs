@@ -1145,27 +1145,20 @@ impl<const D: usize> Simulation<D> {
                                     cross_owner(kk, mine, &mut c, &mut po, a0);
                                     continue;
                                 }
-                                let q = kk - k0;
                                 // The pair's geometry into the next lane: Δx, |Δx|² and the radii
                                 // as the test computed and read them (`touching::Group`), and its
-                                // history.
-                                let (i, j) = (pi[kk] as usize, pj[kk] as usize);
-                                // bt.len < LANES here (a batch is flushed once it has fewer
-                                // than four lanes free), and b < GROUP (a bit of the mask); the
-                                // remainders only tell the compiler so, sparing the bounds
-                                // checks.
-                                let l = bt.len % LANES;
-                                let b = b % touching::GROUP;
-                                bt.slot[l] = q as u32;
-                                (bt.i[l], bt.j[l]) = (i as u32, j as u32);
-                                bt.rsq[l] = gd.rsq[b];
-                                let h = hist[q];
-                                for c in 0..D {
-                                    bt.del[c][l] = gd.del[c][b];
-                                    bt.s[c][l] = h[c];
-                                }
-                                (bt.ri[l], bt.rj[l]) = (gd.ri[b], gd.rj[b]);
-                                bt.len += 1;
+                                // history. b < GROUP (a bit of the mask): the remainder only tells
+                                // the compiler so, sparing the bounds checks.
+                                let (q, b) = (kk - k0, b % touching::GROUP);
+                                touching::push(
+                                    &mut bt,
+                                    q,
+                                    (pi[kk], pj[kk]),
+                                    |c| gd.del[c][b],
+                                    gd.rsq[b],
+                                    (gd.ri[b], gd.rj[b]),
+                                    &hist[q],
+                                );
                                 // Four lanes kept free, as `touching::pack` needs.
                                 if bt.len > LANES - 4 {
                                     flush(&mut bt, hist, &mut po);

@@ -372,6 +372,32 @@ fn keep_four_free<const D: usize>(
     }
 }
 
+/// One touching pair appended to the batch: its slot q, particles i and j, Δx (component c
+/// `del(c)`), |Δx|², radii and history `h`.
+#[inline(always)]
+pub(crate) fn push<const D: usize>(
+    bt: &mut Batch<D>,
+    q: usize,
+    (i, j): (u32, u32),
+    del: impl Fn(usize) -> f64,
+    rsq: f64,
+    (ri, rj): (f64, f64),
+    h: &Vect<D>,
+) {
+    // bt.len < LANES (the callers flush a batch with fewer than four lanes free); the
+    // remainder only tells the compiler so, sparing the bounds checks.
+    let l = bt.len % LANES;
+    bt.slot[l] = q as u32;
+    (bt.i[l], bt.j[l]) = (i, j);
+    for c in 0..D {
+        bt.del[c][l] = del(c);
+        bt.s[c][l] = h[c];
+    }
+    bt.rsq[l] = rsq;
+    (bt.ri[l], bt.rj[l]) = (ri, rj);
+    bt.len += 1;
+}
+
 /// The scalar [`pack`] of pairs `from..` of the group.
 #[inline(always)]
 fn pack_scalar<const D: usize>(
@@ -393,17 +419,9 @@ fn pack_scalar<const D: usize>(
         #[allow(clippy::neg_cmp_op_on_partial_ord)]
         if !(rsq >= radsum * radsum) {
             hits |= 1 << b;
-            let (l, q) = (bt.len % LANES, q0 + b);
+            let q = q0 + b;
             let h = hist[q];
-            bt.slot[l] = q as u32;
-            (bt.i[l], bt.j[l]) = (i, j);
-            for c in 0..D {
-                bt.del[c][l] = del[c];
-                bt.s[c][l] = h[c];
-            }
-            bt.rsq[l] = rsq;
-            (bt.ri[l], bt.rj[l]) = (pa.r(), pb.r());
-            bt.len += 1;
+            push(bt, q, (i, j), |c| del[c], rsq, (pa.r(), pb.r()), &h);
             keep_four_free(hist, bt, flush);
         }
     }
