@@ -21,6 +21,14 @@
 //! (its tube removed), 1 thread, no budget, the same bits (cachegrind, a throwaway probe; the
 //! probe's hashes of x, v and ω unchanged, 1 and 2 threads, with and without the budget). The
 //! records cost 64 bytes per particle beside the particle arrays.
+//!
+//! With the energy budget, the parts of each force it books (normal damping, tangential,
+//! cohesion) are summed per particle the same way: damping and tangential in one 64-byte
+//! [`PartSum`], cohesion apart in a [`CohSum`] kept only with a cohesion model, both forms
+//! ([`scatter_parts`] in the dense one). Measured against the scalar sums of 72-byte records
+//! it replaced: 994 → 970 instructions per particle-step, the budget's extra cost 186 → 164
+//! (15k packing at rest, 1 thread, cachegrind, the probe), the same bits of x, v, ω and of the
+//! booked works (1 and 2 threads, at rest and collapsing), 8 bytes per particle fewer.
 
 use crate::contact::batch::{Batch, LANES};
 use crate::touching::Simd;
@@ -75,6 +83,149 @@ impl Sum {
             self.t[c] += cross[c];
         }
     }
+}
+
+/// A particle's sums of the energy budget's parts of its contact force (`sim.rs` books their
+/// powers at its kick): normal damping `d[..D]` and tangential `t[..D]`, the rest +0, in one
+/// 64-byte record; the cohesion part, kept only with a cohesion model, in its own [`CohSum`]
+/// (without one, the parts are ±0 and their sums would stay +0). Both forms keep them here,
+/// the sparse form adding component by component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct PartSum {
+    pub(crate) d: [f64; 4],
+    pub(crate) t: [f64; 4],
+}
+
+/// A particle's sum of the cohesion parts of its contact force (`c[..D]`, the rest +0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct CohSum {
+    pub(crate) c: [f64; 4],
+}
+
+/// Components `..D` of a padded sum as a vector.
+#[inline(always)]
+pub(crate) fn vect<const D: usize>(v: &[f64; 4]) -> Vect<D> {
+    Vect::<D>::from_fn(|c, _| v[c])
+}
+
+/// `v` added to (`i_side`: a pair's i, or a wall) or subtracted from (a pair's j) components
+/// `..D` of `to`, each one IEEE 754 operation.
+#[inline(always)]
+pub(crate) fn add_to<const D: usize>(to: &mut [f64; 4], i_side: bool, v: &Vect<D>) {
+    for k in 0..D {
+        if i_side {
+            to[k] += v[k];
+        } else {
+            to[k] -= v[k];
+        }
+    }
+}
+
+impl PartSum {
+    /// No contact yet.
+    pub(crate) const ZERO: Self = Self {
+        d: [0.0; 4],
+        t: [0.0; 4],
+    };
+}
+
+impl CohSum {
+    /// No contact yet.
+    pub(crate) const ZERO: Self = Self { c: [0.0; 4] };
+}
+
+/// Lanes `..m` of the batch's budget parts (`parts`) added to the sums of their particles,
+/// lane after lane: + to `parts[i − a0]` (and `coh[i − a0]`), − to those of j − a0. The
+/// cohesion parts only when `coh` is not empty (a cohesion model). The same bits as
+/// [`add_to`] lane by lane.
+#[inline(always)]
+pub(crate) fn scatter_parts<const D: usize>(
+    simd: Simd,
+    bt: &Batch<D>,
+    m: usize,
+    a0: usize,
+    parts: &mut [PartSum],
+    coh: &mut [CohSum],
+) {
+    const { assert_dim::<D>() };
+    let m = m.min(LANES);
+    #[cfg(target_arch = "x86_64")]
+    if let Some(v3) = simd.v3() {
+        return v3.vectorize(
+            #[inline(always)]
+            || scatter_parts_v3(v3, bt, m, a0, parts, coh),
+        );
+    }
+    let _ = simd;
+    scatter_parts_scalar(bt, 0, m, a0, parts, coh);
+}
+
+/// The scalar scatter of the parts of lanes `from..m`.
+#[inline(always)]
+fn scatter_parts_scalar<const D: usize>(
+    bt: &Batch<D>,
+    from: usize,
+    m: usize,
+    a0: usize,
+    parts: &mut [PartSum],
+    coh: &mut [CohSum],
+) {
+    let p = &bt.parts;
+    for l in from..m {
+        let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
+        let d = Vect::<D>::from_fn(|c, _| p.damping[c][l]);
+        let t = Vect::<D>::from_fn(|c, _| p.tangential[c][l]);
+        add_to(&mut parts[i].d, true, &d);
+        add_to(&mut parts[i].t, true, &t);
+        add_to(&mut parts[j].d, false, &d);
+        add_to(&mut parts[j].t, false, &t);
+        if !coh.is_empty() {
+            let c = Vect::<D>::from_fn(|c, _| p.cohesion[c][l]);
+            add_to(&mut coh[i].c, true, &c);
+            add_to(&mut coh[j].c, false, &c);
+        }
+    }
+}
+
+/// The vector scatter of the parts, four lanes at a time, the last `m % 4` by
+/// [`scatter_parts_scalar`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn scatter_parts_v3<const D: usize>(
+    v3: pulp::x86::V3,
+    bt: &Batch<D>,
+    m: usize,
+    a0: usize,
+    parts: &mut [PartSum],
+    coh: &mut [CohSum],
+) {
+    let avx = v3.avx;
+    let add = |to: &mut [f64; 4], v| *to = pulp::cast(avx._mm256_add_pd(pulp::cast(*to), v));
+    let sub = |to: &mut [f64; 4], v| *to = pulp::cast(avx._mm256_sub_pd(pulp::cast(*to), v));
+    let p = &bt.parts;
+    let n4 = m - m % 4;
+    for l in (0..n4).step_by(4) {
+        let d = lanes4(v3, &p.damping, l);
+        let t = lanes4(v3, &p.tangential, l);
+        for k in 0..4 {
+            let si = &mut parts[bt.i[l + k] as usize - a0];
+            add(&mut si.d, d[k]);
+            add(&mut si.t, t[k]);
+            let sj = &mut parts[bt.j[l + k] as usize - a0];
+            sub(&mut sj.d, d[k]);
+            sub(&mut sj.t, t[k]);
+        }
+        if !coh.is_empty() {
+            let c = lanes4(v3, &p.cohesion, l);
+            for k in 0..4 {
+                add(&mut coh[bt.i[l + k] as usize - a0].c, c[k]);
+                sub(&mut coh[bt.j[l + k] as usize - a0].c, c[k]);
+            }
+        }
+    }
+    scatter_parts_scalar(bt, n4, m, a0, parts, coh);
 }
 
 /// Lanes `..m` of the batch's results (`force`, `cross`) added to the sums of their particles,
@@ -158,6 +309,20 @@ fn scatter_v3<const D: usize>(
         }
     }
     scatter_scalar(bt, n4, m, a0, sums);
+}
+
+/// Lanes `l..l + 4` of a batch's D rows as four padded vectors, vector k lane l + k's
+/// (a function, not a closure: a closure holding the intrinsics was not inlined).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn lanes4<const D: usize>(
+    v3: pulp::x86::V3,
+    r: &[[f64; LANES]; D],
+    l: usize,
+) -> [std::arch::x86_64::__m256d; 4] {
+    let zero = v3.avx._mm256_setzero_pd();
+    let r2 = if D == 3 { row4(&r[D - 1], l) } else { zero };
+    transpose4(v3, row4(&r[0], l), row4(&r[1], l), r2, zero)
 }
 
 /// Lanes `l..l + 4` of a batch row as one vector.
@@ -259,9 +424,84 @@ mod tests {
         }
     }
 
+    /// The parts' scatter likewise: both paths against the sums written out here, with and
+    /// without the cohesion sums.
+    fn both_parts_paths_agree<const D: usize>() {
+        let mut rng = Rng::new(17);
+        let n = 12usize;
+        let a0 = 3usize;
+        let mut bt = Batch::<D>::default();
+        for l in 0..LANES {
+            let i = (rng.uniform() * (n - 1) as f64) as usize;
+            let j = i + 1 + ((rng.uniform() * (n - 1 - i) as f64) as usize).min(n - 2 - i);
+            (bt.i[l], bt.j[l]) = ((a0 + i) as u32, (a0 + j) as u32);
+            for c in 0..D {
+                bt.parts.damping[c][l] = rng.uniform() - 0.5;
+                bt.parts.tangential[c][l] = 1.0e-2 * (rng.uniform() - 0.5);
+                bt.parts.cohesion[c][l] = 1.0e3 * (rng.uniform() - 0.5);
+            }
+        }
+        bt.parts.damping[0][2] = -0.0;
+        bt.parts.tangential[D - 1][5] = f64::NAN;
+        bt.parts.cohesion[1][6] = f64::INFINITY;
+        bt.parts.damping[1][13] = f64::NEG_INFINITY;
+        let start: Vec<(PartSum, CohSum)> = (0..n)
+            .map(|k| {
+                let mut s = (PartSum::ZERO, CohSum::ZERO);
+                s.0.d[0] = if k % 4 == 0 { -0.0 } else { k as f64 * 0.5 };
+                s.0.t[1] = -(k as f64) * 1.0e-3;
+                s.1.c[D - 1] = k as f64;
+                s
+            })
+            .collect();
+        let bits = |s: &[PartSum], c: &[CohSum]| -> Vec<u64> {
+            let p = s.iter().flat_map(|s| s.d.iter().chain(&s.t));
+            p.chain(c.iter().flat_map(|c| &c.c))
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        Simd::assert_detected();
+        for cohesion in [false, true] {
+            let n_c = if cohesion { n } else { 0 };
+            for m in 0..=LANES {
+                let mut rp: Vec<PartSum> = start.iter().map(|s| s.0).collect();
+                let mut rc: Vec<CohSum> = start.iter().map(|s| s.1).take(n_c).collect();
+                for l in 0..m {
+                    let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
+                    for c in 0..D {
+                        rp[i].d[c] += bt.parts.damping[c][l];
+                        rp[i].t[c] += bt.parts.tangential[c][l];
+                        rp[j].d[c] -= bt.parts.damping[c][l];
+                        rp[j].t[c] -= bt.parts.tangential[c][l];
+                        if cohesion {
+                            rc[i].c[c] += bt.parts.cohesion[c][l];
+                            rc[j].c[c] -= bt.parts.cohesion[c][l];
+                        }
+                    }
+                }
+                for simd in [Simd::scalar(), Simd::detect()] {
+                    let mut parts: Vec<PartSum> = start.iter().map(|s| s.0).collect();
+                    let mut coh: Vec<CohSum> = start.iter().map(|s| s.1).take(n_c).collect();
+                    scatter_parts(simd, &bt, m, a0, &mut parts, &mut coh);
+                    assert_eq!(
+                        bits(&parts, &coh),
+                        bits(&rp, &rc),
+                        "D = {D}, {m} lanes, cohesion {cohesion}, {simd:?}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn the_vector_scatter_gives_the_scalar_bits() {
         both_paths_agree::<2>();
         both_paths_agree::<3>();
+    }
+
+    #[test]
+    fn the_vector_scatter_of_the_budget_parts_gives_the_scalar_bits() {
+        both_parts_paths_agree::<2>();
+        both_parts_paths_agree::<3>();
     }
 }

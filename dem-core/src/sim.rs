@@ -41,7 +41,7 @@ use crate::effects::stokes_drag::StokesDrag;
 use crate::energy::{EnergyBudget, Work};
 use crate::neighbor::{moved_beyond, owner, partner, NeighborList, WallNear, SORT_CHECK_EVERY};
 use crate::particles::{Particles, INERTIA_FACTOR};
-use crate::scatter::{self, Sum};
+use crate::scatter::{self, CohSum, PartSum, Sum};
 use crate::schedule::{self, Balance, Plan, Range, Split, BLOCK};
 use crate::touching::{self, Xr};
 use crate::vector::{assert_dim, Vect};
@@ -156,7 +156,9 @@ struct Spill<const D: usize> {
 #[derive(Clone, Debug, Default)]
 struct Scratch<const D: usize> {
     /// Per particle: the budget's parts of its contact force, summed like the force.
-    part_parts: Vec<PairParts<D>>,
+    part_parts: Vec<PartSum>,
+    /// Per particle, with a cohesion model: the budget's cohesion part of its contact force.
+    part_coh: Vec<CohSum>,
     /// Powers per particle (damping, tangential, cohesion, drag, wall input).
     part_power: Vec<[f64; 5]>,
     /// Per particle: the rolling torque of its pairs, summed like the force.
@@ -670,7 +672,9 @@ impl<const D: usize> Simulation<D> {
         // The budget's storage: sized when tracked, emptied (and so never touched) when not.
         let n_b = if budget { n } else { 0 };
         let s = &mut self.scratch;
-        s.part_parts.resize(n_b, PairParts::ZERO);
+        s.part_parts.resize(n_b, PartSum::ZERO);
+        s.part_coh
+            .resize(if C::ACTIVE { n_b } else { 0 }, CohSum::ZERO);
         s.part_power.resize(n_b, [0.0; 5]);
         s.part_troll
             .resize(if R::ACTIVE { n } else { 0 }, Vector3::zeros());
@@ -831,7 +835,8 @@ impl<const D: usize> Simulation<D> {
                 po.f.fill(Vect::<D>::zeros());
                 po.torque.fill(Vector3::zeros());
             }
-            po.parts.fill(PairParts::ZERO);
+            po.parts.fill(PartSum::ZERO);
+            po.coh.fill(CohSum::ZERO);
             po.troll.fill(Vector3::zeros());
             for from in &spills[..task] {
                 for sp in from {
@@ -894,10 +899,11 @@ impl<const D: usize> Simulation<D> {
                             let damping = Vect::<D>::from_fn(|c, _| wb.parts.damping[c][l]);
                             let tangential = Vect::<D>::from_fn(|c, _| wb.parts.tangential[c][l]);
                             let cohesion = Vect::<D>::from_fn(|c, _| wb.parts.cohesion[c][l]);
-                            let b = &mut po.parts[q];
-                            b.damping += damping;
-                            b.tangential += tangential;
-                            b.cohesion += cohesion;
+                            scatter::add_to(&mut po.parts[q].d, true, &damping);
+                            scatter::add_to(&mut po.parts[q].t, true, &tangential);
+                            if C::ACTIVE {
+                                scatter::add_to(&mut po.coh[q].c, true, &cohesion);
+                            }
                             let f_el = force - damping - tangential - cohesion;
                             po.pp[q][4] += f_el.dot(&v_wall);
                         }
@@ -978,7 +984,7 @@ impl<const D: usize> Simulation<D> {
         // made −R (Σ n × F_t), with its walls added (the dense form adds them in `walls_block`).
         let sums = |a: usize, out: &mut PartsMut<'_, D>, q: usize| {
             let torque = out.torque[q] * -radius[a];
-            let mut cs = ContactSum::of::<R>(out, q, out.f[q], torque, budget);
+            let mut cs = ContactSum::of::<R, C>(out, q, out.f[q], torque, budget);
             let wh = &mut out.wh[q * stride..(q + 1) * stride];
             let whr: &mut [Vector3<f64>] = if R::HISTORY {
                 &mut out.whr[q * stride..(q + 1) * stride]
@@ -1070,25 +1076,12 @@ impl<const D: usize> Simulation<D> {
                         (bt.mi[l], bt.mj[l]) = (ms[i], ms[j]);
                     }
                     batch::eval(bt, &cp, &slots, dt, update, budget);
-                    // The forces and n × F_t into the sums, lane after lane (`scatter.rs`); each
-                    // sum of the budget's parts is kept in its own array, so adding them in a
-                    // second pass over the lanes keeps their order too.
+                    // The forces and n × F_t into the sums, lane after lane (`scatter.rs`); the
+                    // sums of the budget's parts are kept in their own array, so adding them in
+                    // a second pass over the lanes keeps their order too.
                     scatter::scatter(simd, bt, m, a0, po.sums);
                     if budget {
-                        for l in 0..m {
-                            let (i, j) = (bt.i[l] as usize, bt.j[l] as usize);
-                            let p = PairParts {
-                                damping: Vect::<D>::from_fn(|c, _| bt.parts.damping[c][l]),
-                                tangential: Vect::<D>::from_fn(|c, _| bt.parts.tangential[c][l]),
-                                cohesion: if C::ACTIVE {
-                                    Vect::<D>::from_fn(|c, _| bt.parts.cohesion[c][l])
-                                } else {
-                                    Vect::<D>::zeros()
-                                },
-                            };
-                            add_parts::<D, C>(po, i - a0, true, &p);
-                            add_parts::<D, C>(po, j - a0, false, &p);
-                        }
+                        scatter::scatter_parts(simd, bt, m, a0, po.parts, po.coh);
                     }
                     for l in 0..m {
                         hist[bt.slot[l] as usize] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
@@ -1191,7 +1184,8 @@ impl<const D: usize> Simulation<D> {
                     for a in e..e2 {
                         let q = a - a0;
                         let sum = &po.sums[q];
-                        let mut cs = ContactSum::of::<R>(&po, q, sum.force(), sum.torque(), budget);
+                        let mut cs =
+                            ContactSum::of::<R, C>(&po, q, sum.force(), sum.torque(), budget);
                         if budget {
                             cs.wall_in = po.pp[q][4];
                         }
@@ -1220,6 +1214,7 @@ impl<const D: usize> Simulation<D> {
             f,
             torque,
             parts: &mut s.part_parts,
+            coh: &mut s.part_coh,
             troll: &mut s.part_troll,
             wh: &mut self.wall_hist,
             whr: if R::HISTORY {
@@ -1559,19 +1554,10 @@ fn add_parts<const D: usize, C: Cohesion>(
     i_side: bool,
     p: &PairParts<D>,
 ) {
-    let b = &mut po.parts[q];
-    if i_side {
-        b.damping += p.damping;
-        b.tangential += p.tangential;
-        if C::ACTIVE {
-            b.cohesion += p.cohesion;
-        }
-    } else {
-        b.damping -= p.damping;
-        b.tangential -= p.tangential;
-        if C::ACTIVE {
-            b.cohesion -= p.cohesion;
-        }
+    scatter::add_to(&mut po.parts[q].d, i_side, &p.damping);
+    scatter::add_to(&mut po.parts[q].t, i_side, &p.tangential);
+    if C::ACTIVE {
+        scatter::add_to(&mut po.coh[q].c, i_side, &p.cohesion);
     }
 }
 
@@ -1661,7 +1647,9 @@ struct PartsMut<'a, const D: usize> {
     f: &'a mut [Vect<D>],
     torque: &'a mut [Vector3<f64>],
     /// The budget's parts of the pair forces, summed.
-    parts: &'a mut [PairParts<D>],
+    parts: &'a mut [PartSum],
+    /// With a cohesion model, the budget's cohesion parts of the pair forces, summed.
+    coh: &'a mut [CohSum],
     /// The rolling torques of the pairs, summed.
     troll: &'a mut [Vector3<f64>],
     /// Wall histories, `stride` per particle.
@@ -1682,6 +1670,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
         let (f0, f1) = self.f.split_at_mut(at);
         let (t0, t1) = self.torque.split_at_mut(at);
         let (b0, b1) = split_used(self.parts, at);
+        let (c0, c1) = split_used(self.coh, at);
         let (l0, l1) = split_used(self.troll, at);
         let (w0, w1) = self.wh.split_at_mut(at * st);
         let (r0, r1) = split_used(self.whr, at * st);
@@ -1695,6 +1684,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 f: f0,
                 torque: t0,
                 parts: b0,
+                coh: c0,
                 troll: l0,
                 wh: w0,
                 whr: r0,
@@ -1709,6 +1699,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 f: f1,
                 torque: t1,
                 parts: b1,
+                coh: c1,
                 troll: l1,
                 wh: w1,
                 whr: r1,
@@ -1834,7 +1825,7 @@ impl<const D: usize> ContactSum<D> {
     /// The sums of slot `q` of `sums`: the force `f` and torque `torque` given, the rolling
     /// torque and (with the budget) the parts from `sums`, no wall power yet.
     #[inline(always)]
-    fn of<R: Rolling>(
+    fn of<R: Rolling, C: Cohesion>(
         sums: &PartsMut<'_, D>,
         q: usize,
         f: Vect<D>,
@@ -1842,7 +1833,16 @@ impl<const D: usize> ContactSum<D> {
         budget: bool,
     ) -> Self {
         let parts = if budget {
-            sums.parts[q]
+            let p = &sums.parts[q];
+            PairParts {
+                damping: scatter::vect::<D>(&p.d),
+                tangential: scatter::vect::<D>(&p.t),
+                cohesion: if C::ACTIVE {
+                    scatter::vect::<D>(&sums.coh[q].c)
+                } else {
+                    Vect::<D>::zeros()
+                },
+            }
         } else {
             PairParts::ZERO
         };

@@ -9,6 +9,7 @@
 mod common;
 
 use dem_core::effects::gravity::Gravity;
+use dem_core::effects::sjkr_cohesion::Sjkr;
 use dem_core::packing::Region;
 use dem_core::rng::Rng;
 use dem_core::walls::{Lift, Wall};
@@ -160,12 +161,13 @@ fn state_bits<const D: usize>(sim: &Simulation<D>) -> Vec<u64> {
 /// (`Simulation::set_force_form`), with the energy budget tracked (its force parts are added to
 /// the particles too) and the floor rising at 1 cm/s (so that the batched wall law of the dense
 /// form sees a moving wall and books its work). Compared: x, v, ω, F, torque and the pair
-/// histories of every sphere, and the booked works.
-/// Cost: 10 runs × 50 steps of 10⁴ spheres, about 4 s.
+/// histories of every sphere, and the booked works. Then the same with SJKR cohesion (its force
+/// and its budget part, which the dense form sums apart from the others) on 1 and 2 threads.
+/// Cost: 13 runs × 50 steps of 10⁴ spheres, about 5 s.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
     use dem_core::ForceForm;
-    let run_form = |threads: usize, form: ForceForm| {
+    let run_cohesive = |threads: usize, form: ForceForm, cohesion: Option<Sjkr>| {
         common::on_threads(threads, || {
             let base = pile(0.1 * D_GRAIN);
             let mut p = base.particles.clone();
@@ -174,6 +176,7 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
             }
             let mut cfg = base.config.clone();
             cfg.energy_budget = true;
+            cfg.cohesion = cohesion;
             let mut walls = base.walls.clone();
             for w in &mut walls {
                 w.lift = Some(Lift {
@@ -209,6 +212,7 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
             (bits, sim.work, fraction)
         })
     };
+    let run_form = |threads: usize, form: ForceForm| run_cohesive(threads, form, None);
     let (sparse, work, fraction) = run_form(1, ForceForm::Sparse);
     // Most listed pairs in contact, so that the batches fill and flush around the cross pairs
     // (the lattice compressed as above keeps 85 % of them touching after the 50 steps,
@@ -238,17 +242,35 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
             "the sparse form on {t} threads differs from 1 thread"
         );
     }
+    // With cohesion (c = 2·10⁴ Pa, as in energy_budget_switch.rs: it must book work).
+    let sjkr = Some(Sjkr {
+        energy_density: 2.0e4,
+    });
+    let (sparse, work, _) = run_cohesive(1, ForceForm::Sparse, sjkr);
+    assert!(
+        work.cohesion != 0.0,
+        "the cohesive pile must book cohesion work: {work:?}"
+    );
+    for t in [1, 2] {
+        let (d, w, _) = run_cohesive(t, ForceForm::Dense, sjkr);
+        assert!(
+            d == sparse,
+            "the cohesive dense form on {t} threads differs from the sparse form"
+        );
+        assert_eq!(w, work, "the cohesive dense form's works on {t} threads");
+    }
 }
 
 /// The same in 2D (discs; the dense walk's `Xr` records hold 24 bytes of data there, padded to
 /// 32): a box of ~2,500 discs, radii inflated 30 % so that most listed pairs touch, stirred,
 /// under gravity, with the budget tracked and the floor rising at 1 cm/s. The dense form on 1,
-/// 2 and 3 threads must give the sparse form's bits: x, v, ω, F, torque and the booked works.
-/// Cost: 4 runs × 50 steps of 2,500 discs, well under a second.
+/// 2 and 3 threads must give the sparse form's bits: x, v, ω, F, torque and the booked works;
+/// without and with SJKR cohesion (its budget part summed apart in the dense form).
+/// Cost: 8 runs × 50 steps of 2,500 discs, about a second.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_in_2d() {
     use dem_core::ForceForm;
-    let run_form = |threads: usize, form: ForceForm| {
+    let run_form = |threads: usize, form: ForceForm, cohesion: Option<Sjkr>| {
         common::on_threads(threads, || {
             let mut p = common::sand_lattice(
                 Region::Box {
@@ -273,6 +295,7 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
                     g: Vect::<2>::new(0.0, -9.81),
                 }),
                 energy_budget: true,
+                cohesion,
                 ..Default::default()
             };
             let mut floor = Wall::plane("floor", Vect::<2>::zeros(), Vect::<2>::new(0.0, 1.0));
@@ -287,22 +310,38 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
             (state_bits(&sim), sim.work, fraction, sim.particles.len())
         })
     };
-    let (sparse, work, fraction, n) = run_form(1, ForceForm::Sparse);
-    assert!(n > 2000, "{n} discs");
-    assert!(
-        fraction > 0.5,
-        "the box must be dense (in contact: {fraction})"
-    );
-    assert!(
-        work.normal_damping != 0.0 && work.wall_input != 0.0,
-        "the budget must book work, the rising floor too: {work:?}"
-    );
-    for t in [1, 2, 3] {
-        let (d, w, _, _) = run_form(t, ForceForm::Dense);
+    // With cohesion: c = 2·10⁴ Pa, as in energy_budget_switch.rs.
+    for cohesion in [
+        None,
+        Some(Sjkr {
+            energy_density: 2.0e4,
+        }),
+    ] {
+        let (sparse, work, fraction, n) = run_form(1, ForceForm::Sparse, cohesion);
+        assert!(n > 2000, "{n} discs");
         assert!(
-            d == sparse,
-            "the 2D dense form on {t} threads differs from the sparse form"
+            fraction > 0.5,
+            "the box must be dense (in contact: {fraction})"
         );
-        assert_eq!(w, work, "the 2D dense form's works on {t} threads");
+        assert!(
+            work.normal_damping != 0.0 && work.wall_input != 0.0,
+            "the budget must book work, the rising floor too: {work:?}"
+        );
+        assert_eq!(
+            work.cohesion != 0.0,
+            cohesion.is_some(),
+            "cohesion work booked: {work:?}"
+        );
+        for t in [1, 2, 3] {
+            let (d, w, _, _) = run_form(t, ForceForm::Dense, cohesion);
+            assert!(
+                d == sparse,
+                "the 2D dense form on {t} threads differs from the sparse form ({cohesion:?})"
+            );
+            assert_eq!(
+                w, work,
+                "the 2D dense form's works on {t} threads ({cohesion:?})"
+            );
+        }
     }
 }
