@@ -695,19 +695,30 @@ pub fn write_frame<const D: usize>(sim: &Simulation<D>, path: &Path) -> anyhow::
     .with_context(|| format!("writing {}", path.display()))
 }
 
-/// CPU model and core count of this machine.
+/// CPU model and core count of this machine, with the x86 family, model and clock where
+/// `/proc/cpuinfo` gives them: the model name alone ("AMD EPYC") does not say which
+/// microarchitecture ran, and the speed ratios of `harness bench` depend on it.
 pub fn machine() -> String {
-    let model = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
+    let info = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let field = |key: &str| {
+        info.lines()
+            .find(|l| l.split(':').next().is_some_and(|k| k.trim() == key))
+            .and_then(|l| l.split(':').nth(1))
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+    };
+    let model = field("model name").unwrap_or_else(|| "unknown CPU".into());
+    let detail = match (field("cpu family"), field("model"), field("cpu MHz")) {
+        (Some(f), Some(m), mhz) => {
+            let clock = mhz
+                .and_then(|s| s.parse::<f64>().ok())
+                .map_or(String::new(), |c| format!(", {c:.0} MHz"));
+            format!(" (family {f} model {m}{clock})")
+        }
+        _ => String::new(),
+    };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    format!("{model}, {cores} cores")
+    format!("{model}{detail}, {cores} cores")
 }
 
 /// Crate version and the git commit, if the run is inside a checkout.
