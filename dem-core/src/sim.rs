@@ -125,8 +125,8 @@ struct PairRes<const D: usize> {
     roll: Vector3<f64>,
 }
 
-/// The parts of a force the energy budget books (kept only when it is tracked): per pair, and
-/// summed per particle.
+/// The parts of a force the energy budget books (kept only when it is tracked): per pair; per
+/// particle they are summed in a [`PartSum`] and, with a cohesion model, a [`CohSum`].
 #[derive(Clone, Copy, Debug)]
 struct PairParts<const D: usize> {
     damping: Vect<D>,
