@@ -29,6 +29,13 @@
 //! it replaced: 994 → 970 instructions per particle-step, the budget's extra cost 186 → 164
 //! (15k packing at rest, 1 thread, cachegrind, the probe), the same bits of x, v, ω and of the
 //! booked works (1 and 2 threads, at rest and collapsing), 8 bytes per particle fewer.
+//!
+//! The dense walk (`sim.rs`) writes each particle's records back to +0 once its kick has read
+//! them, instead of clearing all of them at the start of the next pass: by then they have left
+//! the cache, and the clearing pass fetched and wrote them once more. On the 50k packing at
+//! rest (cachegrind with an 8 MiB last-level cache, as on the bench host), last-level misses
+//! per particle-step 9.0 → 8.3 without the budget and 12.3 → 10.5 with it, for 10 more
+//! instructions.
 
 use crate::contact::batch::{Batch, LANES};
 use crate::touching::Simd;

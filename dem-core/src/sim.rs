@@ -183,6 +183,11 @@ struct Scratch<const D: usize> {
     xr: Vec<Xr<D>>,
     /// The dense walk's contact sums of each particle (`scatter.rs`); empty in the sparse form.
     sums: Vec<Sum>,
+    /// Whether `sums`, `part_parts` and `part_coh` hold +0 only: true after a dense pass, whose
+    /// walk writes each particle's sums back to +0 once its kick has read them, so that the
+    /// next dense pass need not clear them (a separate pass over 64 to 160 bytes a particle,
+    /// evicted from the cache by the time the walk reads them again).
+    sums_zero: bool,
 }
 
 /// The form of the force pass ([`Simulation::set_force_form`]). Both give the same bits; only
@@ -728,6 +733,10 @@ impl<const D: usize> Simulation<D> {
         }
         let xr = &s.xr[..];
         let simd = touching::Simd::detect();
+        // Cleared below only if a pass of the other form (or one that did not finish) left
+        // them non-zero; the dense walk leaves them +0 (`sums_zero`).
+        let was_zero = std::mem::replace(&mut s.sums_zero, false);
+        let sums_zero = !sparse && was_zero;
         let t = self.time;
         // Each wall's position and settings at t, once for all particles.
         s.walls_at.clear();
@@ -829,14 +838,22 @@ impl<const D: usize> Simulation<D> {
         let start = |task: usize, po: &mut PartsMut<'_, D>| {
             let Range { a0, a1, .. } = plan.range(task);
             let dense = !sparse;
-            if dense {
-                po.sums.fill(Sum::ZERO);
-            } else {
+            if !dense {
                 po.f.fill(Vect::<D>::zeros());
                 po.torque.fill(Vector3::zeros());
             }
-            po.parts.fill(PartSum::ZERO);
-            po.coh.fill(CohSum::ZERO);
+            if sums_zero {
+                debug_assert!(
+                    po.sums.iter().all(|s| *s == Sum::ZERO)
+                        && po.parts.iter().all(|s| *s == PartSum::ZERO)
+                        && po.coh.iter().all(|s| *s == CohSum::ZERO),
+                    "Scratch::sums_zero: the dense walk left a sum non-zero"
+                );
+            } else {
+                po.sums.fill(Sum::ZERO);
+                po.parts.fill(PartSum::ZERO);
+                po.coh.fill(CohSum::ZERO);
+            }
             po.troll.fill(Vector3::zeros());
             for from in &spills[..task] {
                 for sp in from {
@@ -1186,8 +1203,14 @@ impl<const D: usize> Simulation<D> {
                         let sum = &po.sums[q];
                         let mut cs =
                             ContactSum::of::<R, C>(&po, q, sum.force(), sum.torque(), budget);
+                        // Read: +0 again for the next pass (`Scratch::sums_zero`).
+                        po.sums[q] = Sum::ZERO;
                         if budget {
                             cs.wall_in = po.pp[q][4];
+                            po.parts[q] = PartSum::ZERO;
+                            if C::ACTIVE {
+                                po.coh[q] = CohSum::ZERO;
+                            }
                         }
                         kick(a, &mut po, q, &cs);
                     }
@@ -1233,6 +1256,7 @@ impl<const D: usize> Simulation<D> {
             nl.touch.clear();
         } else {
             schedule::for_ranges(plan, 0, tasks, pairs, parts, times, &walk_dense);
+            s.sums_zero = true;
         }
         if timed {
             s.balance.update(&s.plan, s.task_out.iter().copied());

@@ -265,12 +265,15 @@ fn dense_form_gives_the_sparse_forms_bits_on_1_2_3_7_threads() {
 /// 32): a box of ~2,500 discs, radii inflated 30 % so that most listed pairs touch, stirred,
 /// under gravity, with the budget tracked and the floor rising at 1 cm/s. The dense form on 1,
 /// 2 and 3 threads must give the sparse form's bits: x, v, ω, F, torque and the booked works;
-/// without and with SJKR cohesion (its budget part summed apart in the dense form).
-/// Cost: 8 runs × 50 steps of 2,500 discs, about a second.
+/// without and with SJKR cohesion (its budget part summed apart in the dense form); and with
+/// the form switched twice within a run (dense, sparse, dense), which must change nothing:
+/// the dense walk leaves its sums +0 for the next dense pass, and a sparse pass between two
+/// dense ones leaves its own, which the next dense pass must clear.
+/// Cost: 10 runs × 50 steps of 2,500 discs, about a second.
 #[test]
 fn dense_form_gives_the_sparse_forms_bits_in_2d() {
     use dem_core::ForceForm;
-    let run_form = |threads: usize, form: ForceForm, cohesion: Option<Sjkr>| {
+    let run_forms = |threads: usize, segments: &[(ForceForm, u64)], cohesion: Option<Sjkr>| {
         common::on_threads(threads, || {
             let mut p = common::sand_lattice(
                 Region::Box {
@@ -304,11 +307,16 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
                 speed: 0.01,
             });
             let mut sim = Simulation::new(cfg, p, vec![floor]).unwrap();
-            sim.set_force_form(form);
-            sim.run(50).unwrap();
+            for &(form, steps) in segments {
+                sim.set_force_form(form);
+                sim.run(steps).unwrap();
+            }
             let fraction = sim.pairs_in_contact() as f64 / sim.neighbors.pi.len() as f64;
             (state_bits(&sim), sim.work, fraction, sim.particles.len())
         })
+    };
+    let run_form = |threads: usize, form: ForceForm, cohesion: Option<Sjkr>| {
+        run_forms(threads, &[(form, 50)], cohesion)
     };
     // With cohesion: c = 2·10⁴ Pa, as in energy_budget_switch.rs.
     for cohesion in [
@@ -343,5 +351,15 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
                 "the 2D dense form's works on {t} threads ({cohesion:?})"
             );
         }
+        let switched = [
+            (ForceForm::Dense, 20),
+            (ForceForm::Sparse, 15),
+            (ForceForm::Dense, 15),
+        ];
+        let (d, w, _, _) = run_forms(2, &switched, cohesion);
+        assert!(
+            d == sparse && w == work,
+            "dense, sparse, dense in one run differs from the sparse form ({cohesion:?})"
+        );
     }
 }
