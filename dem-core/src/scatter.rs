@@ -25,7 +25,7 @@
 //! With the energy budget, the parts of each force it books (normal damping, tangential,
 //! cohesion) are summed per particle the same way: damping and tangential in one 64-byte
 //! [`PartSum`], cohesion apart in a [`CohSum`] kept only with a cohesion model, both forms
-//! ([`scatter_parts`] in the dense one). Measured against the scalar sums of 72-byte records
+//! ([`scatter`] in the dense one, in the same pass over the lanes). Measured against the scalar sums of 72-byte records
 //! it replaced: 994 → 970 instructions per particle-step, the budget's extra cost 186 → 164
 //! (15k packing at rest, 1 thread, cachegrind, the probe), the same bits of x, v, ω and of the
 //! booked works (1 and 2 threads, at rest and collapsing), 8 bytes per particle fewer.
@@ -143,100 +143,11 @@ impl CohSum {
     pub(crate) const ZERO: Self = Self { c: [0.0; 4] };
 }
 
-/// Lanes `..m` of the batch's budget parts (`parts`) added to the sums of their particles,
-/// lane after lane: + to `parts[i − a0]` (and `coh[i − a0]`), − to those of j − a0. The
-/// cohesion parts only when `coh` is not empty (a cohesion model). The same bits as
-/// [`add_to`] lane by lane.
-#[inline(always)]
-pub(crate) fn scatter_parts<const D: usize>(
-    simd: Simd,
-    bt: &Batch<D>,
-    m: usize,
-    a0: usize,
-    parts: &mut [PartSum],
-    coh: &mut [CohSum],
-) {
-    const { assert_dim::<D>() };
-    let m = m.min(LANES);
-    #[cfg(target_arch = "x86_64")]
-    if let Some(v3) = simd.v3() {
-        return v3.vectorize(
-            #[inline(always)]
-            || scatter_parts_v3(v3, bt, m, a0, parts, coh),
-        );
-    }
-    let _ = simd;
-    scatter_parts_scalar(bt, 0, m, a0, parts, coh);
-}
-
-/// The scalar scatter of the parts of lanes `from..m`.
-#[inline(always)]
-fn scatter_parts_scalar<const D: usize>(
-    bt: &Batch<D>,
-    from: usize,
-    m: usize,
-    a0: usize,
-    parts: &mut [PartSum],
-    coh: &mut [CohSum],
-) {
-    let p = &bt.parts;
-    for l in from..m {
-        let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
-        let d = Vect::<D>::from_fn(|c, _| p.damping[c][l]);
-        let t = Vect::<D>::from_fn(|c, _| p.tangential[c][l]);
-        add_to(&mut parts[i].d, true, &d);
-        add_to(&mut parts[i].t, true, &t);
-        add_to(&mut parts[j].d, false, &d);
-        add_to(&mut parts[j].t, false, &t);
-        if !coh.is_empty() {
-            let c = Vect::<D>::from_fn(|c, _| p.cohesion[c][l]);
-            add_to(&mut coh[i].c, true, &c);
-            add_to(&mut coh[j].c, false, &c);
-        }
-    }
-}
-
-/// The vector scatter of the parts, four lanes at a time, the last `m % 4` by
-/// [`scatter_parts_scalar`].
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn scatter_parts_v3<const D: usize>(
-    v3: pulp::x86::V3,
-    bt: &Batch<D>,
-    m: usize,
-    a0: usize,
-    parts: &mut [PartSum],
-    coh: &mut [CohSum],
-) {
-    let avx = v3.avx;
-    let add = |to: &mut [f64; 4], v| *to = pulp::cast(avx._mm256_add_pd(pulp::cast(*to), v));
-    let sub = |to: &mut [f64; 4], v| *to = pulp::cast(avx._mm256_sub_pd(pulp::cast(*to), v));
-    let p = &bt.parts;
-    let n4 = m - m % 4;
-    for l in (0..n4).step_by(4) {
-        let d = lanes4(v3, &p.damping, l);
-        let t = lanes4(v3, &p.tangential, l);
-        for k in 0..4 {
-            let si = &mut parts[bt.i[l + k] as usize - a0];
-            add(&mut si.d, d[k]);
-            add(&mut si.t, t[k]);
-            let sj = &mut parts[bt.j[l + k] as usize - a0];
-            sub(&mut sj.d, d[k]);
-            sub(&mut sj.t, t[k]);
-        }
-        if !coh.is_empty() {
-            let c = lanes4(v3, &p.cohesion, l);
-            for k in 0..4 {
-                add(&mut coh[bt.i[l + k] as usize - a0].c, c[k]);
-                sub(&mut coh[bt.j[l + k] as usize - a0].c, c[k]);
-            }
-        }
-    }
-    scatter_parts_scalar(bt, n4, m, a0, parts, coh);
-}
-
-/// Lanes `..m` of the batch's results (`force`, `cross`) added to the sums of their particles,
-/// lane after lane: +F and n × F_t to `sums[i − a0]`, −F and n × F_t to `sums[j − a0]`.
+/// Lanes `..m` of the batch's results added to the sums of their particles, lane after lane:
+/// +F and n × F_t to `sums[i − a0]`, −F and n × F_t to `sums[j − a0]`; with the budget
+/// (`parts` not empty) its parts + to `parts[i − a0]`, − to `parts[j − a0]`, and with a
+/// cohesion model (`coh` not empty) the cohesion parts likewise. Each sum takes the lanes in
+/// order, so the bits are those of [`Sum::add_i`], [`Sum::add_j`] and [`add_to`] lane by lane.
 #[inline(always)]
 pub(crate) fn scatter<const D: usize>(
     simd: Simd,
@@ -244,6 +155,7 @@ pub(crate) fn scatter<const D: usize>(
     m: usize,
     a0: usize,
     sums: &mut [Sum],
+    (parts, coh): (&mut [PartSum], &mut [CohSum]),
 ) {
     const { assert_dim::<D>() };
     let m = m.min(LANES);
@@ -251,11 +163,11 @@ pub(crate) fn scatter<const D: usize>(
     if let Some(v3) = simd.v3() {
         return v3.vectorize(
             #[inline(always)]
-            || scatter_v3(v3, bt, m, a0, sums),
+            || scatter_v3(v3, bt, m, a0, sums, (parts, coh)),
         );
     }
     let _ = simd;
-    scatter_scalar(bt, 0, m, a0, sums);
+    scatter_scalar(bt, 0, m, a0, sums, (parts, coh));
 }
 
 /// The scalar scatter of lanes `from..m`.
@@ -266,12 +178,28 @@ fn scatter_scalar<const D: usize>(
     m: usize,
     a0: usize,
     sums: &mut [Sum],
+    (parts, coh): (&mut [PartSum], &mut [CohSum]),
 ) {
+    let p = &bt.parts;
     for l in from..m {
+        let (i, j) = (bt.i[l] as usize - a0, bt.j[l] as usize - a0);
         let force = Vect::<D>::from_fn(|c, _| bt.force[c][l]);
         let cross = Vector3::from_fn(|c, _| bt.cross[c][l]);
-        sums[bt.i[l] as usize - a0].add_i(&force, &cross);
-        sums[bt.j[l] as usize - a0].add_j(&force, &cross);
+        sums[i].add_i(&force, &cross);
+        sums[j].add_j(&force, &cross);
+        if !parts.is_empty() {
+            let d = Vect::<D>::from_fn(|c, _| p.damping[c][l]);
+            let t = Vect::<D>::from_fn(|c, _| p.tangential[c][l]);
+            add_to(&mut parts[i].d, true, &d);
+            add_to(&mut parts[i].t, true, &t);
+            add_to(&mut parts[j].d, false, &d);
+            add_to(&mut parts[j].t, false, &t);
+        }
+        if !coh.is_empty() {
+            let c = Vect::<D>::from_fn(|c, _| p.cohesion[c][l]);
+            add_to(&mut coh[i].c, true, &c);
+            add_to(&mut coh[j].c, false, &c);
+        }
     }
 }
 
@@ -285,27 +213,16 @@ fn scatter_v3<const D: usize>(
     m: usize,
     a0: usize,
     sums: &mut [Sum],
+    (parts, coh): (&mut [PartSum], &mut [CohSum]),
 ) {
     let avx = v3.avx;
-    let zero = avx._mm256_setzero_pd();
-    let row = row4;
     let add = |to: &mut [f64; 4], v| *to = pulp::cast(avx._mm256_add_pd(pulp::cast(*to), v));
     let sub = |to: &mut [f64; 4], v| *to = pulp::cast(avx._mm256_sub_pd(pulp::cast(*to), v));
+    let p = &bt.parts;
     let n4 = m - m % 4;
     for l in (0..n4).step_by(4) {
-        let f2 = if D == 3 {
-            row(&bt.force[D - 1], l)
-        } else {
-            zero
-        };
-        let f = transpose4(v3, row(&bt.force[0], l), row(&bt.force[1], l), f2, zero);
-        let t = transpose4(
-            v3,
-            row(&bt.cross[0], l),
-            row(&bt.cross[1], l),
-            row(&bt.cross[2], l),
-            zero,
-        );
+        let f = lanes4(v3, &bt.force, l);
+        let t = lanes4(v3, &bt.cross, l);
         for k in 0..4 {
             let si = &mut sums[bt.i[l + k] as usize - a0];
             add(&mut si.f, f[k]);
@@ -314,21 +231,40 @@ fn scatter_v3<const D: usize>(
             sub(&mut sj.f, f[k]);
             add(&mut sj.t, t[k]);
         }
+        if !parts.is_empty() {
+            let d = lanes4(v3, &p.damping, l);
+            let t = lanes4(v3, &p.tangential, l);
+            for k in 0..4 {
+                let si = &mut parts[bt.i[l + k] as usize - a0];
+                add(&mut si.d, d[k]);
+                add(&mut si.t, t[k]);
+                let sj = &mut parts[bt.j[l + k] as usize - a0];
+                sub(&mut sj.d, d[k]);
+                sub(&mut sj.t, t[k]);
+            }
+        }
+        if !coh.is_empty() {
+            let c = lanes4(v3, &p.cohesion, l);
+            for k in 0..4 {
+                add(&mut coh[bt.i[l + k] as usize - a0].c, c[k]);
+                sub(&mut coh[bt.j[l + k] as usize - a0].c, c[k]);
+            }
+        }
     }
-    scatter_scalar(bt, n4, m, a0, sums);
+    scatter_scalar(bt, n4, m, a0, sums, (parts, coh));
 }
 
-/// Lanes `l..l + 4` of a batch's D rows as four padded vectors, vector k lane l + k's
-/// (a function, not a closure: a closure holding the intrinsics was not inlined).
+/// Lanes `l..l + 4` of a batch's K rows (K = 2 or 3) as four padded vectors, vector k lane
+/// l + k's (a function, not a closure: a closure holding the intrinsics was not inlined).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn lanes4<const D: usize>(
+fn lanes4<const K: usize>(
     v3: pulp::x86::V3,
-    r: &[[f64; LANES]; D],
+    r: &[[f64; LANES]; K],
     l: usize,
 ) -> [std::arch::x86_64::__m256d; 4] {
     let zero = v3.avx._mm256_setzero_pd();
-    let r2 = if D == 3 { row4(&r[D - 1], l) } else { zero };
+    let r2 = if K == 3 { row4(&r[K - 1], l) } else { zero };
     transpose4(v3, row4(&r[0], l), row4(&r[1], l), r2, zero)
 }
 
@@ -421,7 +357,7 @@ mod tests {
             }
             for simd in [Simd::scalar(), Simd::detect()] {
                 let mut sums = start.clone();
-                scatter(simd, &bt, m, a0, &mut sums);
+                scatter(simd, &bt, m, a0, &mut sums, (&mut [], &mut []));
                 assert_eq!(
                     bits(&sums),
                     bits(&reference),
@@ -489,7 +425,8 @@ mod tests {
                 for simd in [Simd::scalar(), Simd::detect()] {
                     let mut parts: Vec<PartSum> = start.iter().map(|s| s.0).collect();
                     let mut coh: Vec<CohSum> = start.iter().map(|s| s.1).take(n_c).collect();
-                    scatter_parts(simd, &bt, m, a0, &mut parts, &mut coh);
+                    let mut sums = vec![Sum::ZERO; n];
+                    scatter(simd, &bt, m, a0, &mut sums, (&mut parts, &mut coh));
                     assert_eq!(
                         bits(&parts, &coh),
                         bits(&rp, &rc),

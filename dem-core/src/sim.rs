@@ -1093,13 +1093,9 @@ impl<const D: usize> Simulation<D> {
                         (bt.mi[l], bt.mj[l]) = (ms[i], ms[j]);
                     }
                     batch::eval(bt, &cp, &slots, dt, update, budget);
-                    // The forces and n × F_t into the sums, lane after lane (`scatter.rs`); the
-                    // sums of the budget's parts are kept in their own array, so adding them in
-                    // a second pass over the lanes keeps their order too.
-                    scatter::scatter(simd, bt, m, a0, po.sums);
-                    if budget {
-                        scatter::scatter_parts(simd, bt, m, a0, po.parts, po.coh);
-                    }
+                    // The forces and n × F_t into the sums and, with the budget, its parts into
+                    // theirs (empty without it), lane after lane (`scatter.rs`).
+                    scatter::scatter(simd, bt, m, a0, po.sums, (po.parts, po.coh));
                     for l in 0..m {
                         hist[bt.slot[l] as usize] = Vect::<D>::from_fn(|c, _| bt.s[c][l]);
                     }
