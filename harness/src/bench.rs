@@ -115,6 +115,46 @@ fn counts(threads: &[usize]) -> Vec<usize> {
     }
 }
 
+/// Which energy-budget settings a DEM workload is timed with (`--budget`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Budgets {
+    /// The scene's setting and, when the scene books the budget, without it as well.
+    #[default]
+    Both,
+    /// The scene's setting only.
+    Scene,
+    /// Without the budget only (what LAMMPS computes).
+    Off,
+}
+
+/// How the rows are timed: the command line's `--threads`, `--rounds`, `--budget` and `--steps`.
+#[derive(Clone, Debug, Default)]
+pub struct Timing {
+    /// Thread counts (empty: 1 and all cores).
+    pub threads: Vec<usize>,
+    /// Rounds of each code per thread count (None: 2 when LAMMPS runs beside, else 1).
+    pub rounds: Option<usize>,
+    /// The budget settings of the DEM rows.
+    pub budget: Budgets,
+    /// Steps timed, instead of the workload's own (the suite) or 1000 (`--scene`).
+    pub steps: Option<u64>,
+}
+
+impl Timing {
+    fn counts(&self) -> Vec<usize> {
+        counts(&self.threads)
+    }
+
+    /// The budget settings timed for a scene whose setting is `scene`.
+    fn budgets(&self, scene: bool) -> &'static [bool] {
+        match (self.budget, scene) {
+            (Budgets::Off, _) | (_, false) => &[false],
+            (Budgets::Scene, true) => &[true],
+            (Budgets::Both, true) => &[true, false],
+        }
+    }
+}
+
 fn loaded(l: f64) -> &'static str {
     if l > 0.5 * cores() as f64 {
         " (loaded)"
@@ -154,7 +194,7 @@ fn dem_rows<const D: usize>(
     text: &str,
     path: &Path,
     steps: u64,
-    counts: &[usize],
+    how: &Timing,
     collapse: bool,
     unsettled: bool,
     peers: bool,
@@ -210,7 +250,7 @@ fn dem_rows<const D: usize>(
         &base,
         (lo, hi),
         steps,
-        counts,
+        how,
         peers,
         table,
         notes,
@@ -228,7 +268,7 @@ fn time_rows<const D: usize>(
     base: &Simulation<D>,
     (lo, hi): ([f64; 3], [f64; 3]),
     steps: u64,
-    counts: &[usize],
+    how: &Timing,
     peers: bool,
     table: &mut String,
     notes: &mut Vec<String>,
@@ -241,22 +281,19 @@ fn time_rows<const D: usize>(
         notes.push(crate::peers::missing(crate::peers::Peer::Lammps));
     }
     let tmp = std::env::temp_dir().join(format!("geoflow-bench-{}", std::process::id()));
-    // The budget settings timed: the scene's, and without the budget when the scene has it.
-    let budgets: &[bool] = if base.config.energy_budget {
-        &[true, false]
-    } else {
-        &[false]
-    };
+    // The budget settings timed: by default the scene's, and without the budget when the
+    // scene has it.
+    let budgets = how.budgets(base.config.energy_budget);
     let mut single: Vec<Option<f64>> = vec![None; budgets.len()];
     let mut single_peer: Option<f64> = None;
     // Contacts at the first and the last timed step of the first geoflow run.
     let mut contacts: Option<(Contacts, Contacts)> = None;
-    for &t in counts {
+    for t in how.counts() {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
             .context("thread pool")?;
-        let rounds = if lammps { 2 } else { 1 };
+        let rounds = how.rounds.unwrap_or(if lammps { 2 } else { 1 }).max(1);
         let mut best: Vec<Option<Timed>> = (0..budgets.len()).map(|_| None).collect();
         let mut best_peer: Option<(f64, f64, (f64, f64))> = None;
         // The slowest round of each code: the spread shows noise the load average misses
@@ -276,7 +313,7 @@ fn time_rows<const D: usize>(
                         let b0 = sim.neighbors.builds;
                         let s0 = sim.neighbors.search_seconds;
                         let start = Instant::now();
-                        sim.run(steps)?;
+                        run_shown(&mut sim, steps, label, t)?;
                         let elapsed = start.elapsed().as_secs_f64();
                         if let Some(c0) = c0 {
                             contacts = Some((c0, Contacts::of(&sim)));
@@ -393,6 +430,49 @@ fn time_rows<const D: usize>(
     Ok(all)
 }
 
+/// `sim.run(steps)`, with a progress bar on a terminal when the run is long (more than
+/// [`SHOWN_FROM`] steps: the paper column's full 60,000 take minutes). The run goes in chunks
+/// of [`CHUNK`] steps then, the same trajectory bit for bit: between chunks
+/// [`Simulation::run`] only checks the state for non-finite values (a pass over the particles
+/// and the pairs every 1000 steps, well under 1 % of the time).
+fn run_shown<const D: usize>(
+    sim: &mut Simulation<D>,
+    steps: u64,
+    label: &str,
+    threads: usize,
+) -> anyhow::Result<()> {
+    if steps <= SHOWN_FROM {
+        sim.run(steps)?;
+        return Ok(());
+    }
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(steps)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{elapsed_precise}] {bar:30} {pos}/{len} steps (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("{label}, {threads} thread(s)"));
+    let mut done = 0;
+    while done < steps {
+        let k = CHUNK.min(steps - done);
+        sim.run(k)?;
+        done += k;
+        bar.set_position(done);
+    }
+    bar.finish_and_clear();
+    Ok(())
+}
+
+/// Timed runs longer than this many steps show progress.
+const SHOWN_FROM: u64 = 5000;
+/// Steps per chunk of a run that shows progress.
+const CHUNK: u64 = 1000;
+
 /// How much contact a DEM state has: the work per particle-step depends on it.
 #[derive(Clone, Copy, Debug)]
 struct Contacts {
@@ -429,7 +509,7 @@ fn column_rows(
     size: &str,
     set: &str,
     steps: u64,
-    counts: &[usize],
+    how: &Timing,
     peers: bool,
     table: &mut String,
     notes: &mut Vec<String>,
@@ -484,23 +564,37 @@ fn column_rows(
         &base,
         (c(dom.lo.get_ref()), c(dom.hi.get_ref())),
         steps,
-        counts,
+        how,
         peers,
         table,
         notes,
         ratios,
     )?;
-    // The figure: 0.6 s of the paper's column (SPEC §2), at the measured rates.
+    // The figure: 0.6 s of the paper's column (SPEC §2): timed, when the run was that
+    // long (`--steps`), else projected from the measured rates.
     let total = (PAPER_COLUMN_SECONDS / dt).round();
-    let projected: Vec<String> = rates
-        .iter()
-        .map(|(t, code, r)| {
-            format!(
-                "{code} {t} thread(s) / process(es) {:.1} min",
-                n as f64 * total / r / 60.0
-            )
-        })
-        .collect();
+    let minutes = |steps: f64| -> Vec<String> {
+        rates
+            .iter()
+            .map(|(t, code, r)| {
+                format!(
+                    "{code} {t} thread(s) / process(es) {:.1} min",
+                    n as f64 * steps / r / 60.0
+                )
+            })
+            .collect()
+    };
+    if steps as f64 >= total {
+        notes.push(format!(
+            "{label}: {n} spheres of d = {} mm, set `{set}` ({}), dt = {dt:e} s: the full collapse timed, {steps} steps ({:.2} s simulated) from the settled packing, the tube removed at t = 0. Wall time of the steps (set-up and the 10-step warm-up excluded; LAMMPS: its loop time): {}.",
+            sz.diameter * 1e3,
+            set_spec.label,
+            steps as f64 * dt,
+            minutes(steps as f64).join("; ")
+        ));
+        return Ok(());
+    }
+    let projected = minutes(total);
     notes.push(format!(
         "{label}: {n} spheres of d = {} mm, set `{set}` ({}), dt = {dt:e} s, timed over the first {steps} steps of the collapse from the settled packing. At these rates {PAPER_COLUMN_SECONDS} s of collapse ({total:.0} steps) would take: {}. A projection from the start of the collapse, not a timed full run (the dense start has the most contacts; later the pile spreads and the list is rebuilt more often).",
         sz.diameter * 1e3,
@@ -524,7 +618,7 @@ fn dem_any(
     text: &str,
     path: &Path,
     steps: u64,
-    counts: &[usize],
+    how: &Timing,
     flags: (bool, bool, bool),
     table: &mut String,
     notes: &mut Vec<String>,
@@ -537,7 +631,7 @@ fn dem_any(
     };
     let (collapse, unsettled, peers) = flags;
     rows(
-        label, sc, text, path, steps, counts, collapse, unsettled, peers, table, notes, ratios,
+        label, sc, text, path, steps, how, collapse, unsettled, peers, table, notes, ratios,
     )
 }
 
@@ -786,16 +880,10 @@ fn finish(
 /// # Errors
 ///
 /// The scene failing to load, settle or run; a peer run failing.
-pub fn bench(
-    scene: &str,
-    steps: u64,
-    threads: &[usize],
-    report: Option<&Path>,
-    peers: bool,
-) -> anyhow::Result<()> {
+pub fn bench(scene: &str, how: &Timing, report: Option<&Path>, peers: bool) -> anyhow::Result<()> {
     let path = resolve_scene(scene)?;
     let (sc, text) = Scene::load(&path)?;
-    let counts = counts(threads);
+    let steps = how.steps.unwrap_or(1000);
     let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
     if peers {
         notes.push(LIGGGHTS_NOTE.into());
@@ -807,7 +895,7 @@ pub fn bench(
         &text,
         &path,
         steps,
-        &counts,
+        how,
         (false, false, peers),
         &mut table,
         &mut notes,
@@ -823,7 +911,7 @@ pub fn bench(
 ///
 /// The suite file unreadable, a workload failing.
 pub fn suite(
-    threads: &[usize],
+    how: &Timing,
     only: &[String],
     report: Option<&Path>,
     peers: bool,
@@ -837,20 +925,35 @@ pub fn suite(
     let text =
         std::fs::read_to_string(&file).with_context(|| format!("reading {}", file.display()))?;
     let s: Suite = toml::from_str(&text).with_context(|| format!("in {}", file.display()))?;
-    let counts = counts(threads);
+    let counts = how.counts();
     let (mut table, mut notes, mut ratios) = (String::new(), Vec::new(), Vec::new());
     if peers {
         notes.push(LIGGGHTS_NOTE.into());
+    }
+    if let Some(bad) = only
+        .iter()
+        .find(|o| !s.workload.iter().any(|w| &w.name == *o))
+    {
+        let names: Vec<&str> = s.workload.iter().map(|w| w.name.as_str()).collect();
+        anyhow::bail!(
+            "--workload {bad}: no such workload in {}; the workloads are {}",
+            file.display(),
+            names.join(", ")
+        );
     }
     let mut list = String::new();
     for w in &s.workload {
         if !only.is_empty() && !only.contains(&w.name) {
             continue;
         }
+        let steps = how.steps.unwrap_or(w.steps);
         let _ = writeln!(
             list,
-            "- `{}`: {} (scene `{}`, {} steps)",
-            w.name, w.description, w.scene, w.steps
+            "- `{}`: {} (scene `{}`, {steps} steps{})",
+            w.name,
+            w.description,
+            w.scene,
+            if steps == w.steps { "" } else { ", `--steps`" }
         );
         if let Some(size) = &w.column {
             let set = w.column_set.as_deref().with_context(|| {
@@ -864,8 +967,8 @@ pub fn suite(
                 only.contains(&w.name),
                 size,
                 set,
-                w.steps,
-                &counts,
+                steps,
+                how,
                 peers && w.peers,
                 &mut table,
                 &mut notes,
@@ -879,7 +982,7 @@ pub fn suite(
                 &w.name,
                 &path,
                 Some(dx),
-                w.steps,
+                steps,
                 &counts,
                 &mut table,
                 &mut notes,
@@ -892,8 +995,8 @@ pub fn suite(
             &sc,
             &stext,
             &path,
-            w.steps,
-            &counts,
+            steps,
+            how,
             (w.collapse, w.unsettled, peers && w.peers),
             &mut table,
             &mut notes,
@@ -930,6 +1033,21 @@ mod tests {
         assert!((c.coordination - 2.0 / 3.0).abs() < 1e-12);
         assert!((c.listed - 2.0 / 3.0).abs() < 1e-12);
         assert!((c.fraction - 0.5).abs() < 1e-12);
+    }
+
+    /// `--budget`: `both` times the budget and without it only for a scene that books it;
+    /// `scene` the scene's setting alone; `off` never the budget.
+    #[test]
+    fn the_budget_option_picks_the_settings_timed() {
+        let with = |b| Timing {
+            budget: b,
+            ..Timing::default()
+        };
+        assert_eq!(with(Budgets::Both).budgets(true), &[true, false]);
+        assert_eq!(with(Budgets::Both).budgets(false), &[false]);
+        assert_eq!(with(Budgets::Scene).budgets(true), &[true]);
+        assert_eq!(with(Budgets::Scene).budgets(false), &[false]);
+        assert_eq!(with(Budgets::Off).budgets(true), &[false]);
     }
 
     /// The slower round beside the better: shown only when there were two rounds and both ran;

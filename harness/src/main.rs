@@ -185,9 +185,11 @@ enum Command {
         /// One DEM scene instead of the suite (a name under data/scenes/ or a file).
         #[arg(long)]
         scene: Option<String>,
-        /// With --scene: steps timed per thread count (the suite's workloads give their own).
-        #[arg(long, default_value_t = 1000)]
-        steps: u64,
+        /// Steps timed per thread count, instead of each suite workload's own (with --scene:
+        /// default 1000). `--workload e-column-paper --steps 60000` times the column's full
+        /// 0.6 s.
+        #[arg(long)]
+        steps: Option<u64>,
         /// Only these workloads of the suite (by name).
         #[arg(long, value_delimiter = ',')]
         workload: Vec<String>,
@@ -200,6 +202,14 @@ enum Command {
         /// Also run the same packing in LAMMPS, alternating with geoflow, and print the ratio.
         #[arg(long)]
         peers: bool,
+        /// Rounds of each code per thread count; the best is reported, the slowest beside it
+        /// (default: 2 with --peers, else 1).
+        #[arg(long)]
+        rounds: Option<usize>,
+        /// The energy-budget settings timed: `both` (the scene's and, when it books the budget,
+        /// without), `scene`, or `off` (without only: what LAMMPS computes).
+        #[arg(long, value_enum, default_value_t = bench::Budgets::Both)]
+        budget: bench::Budgets,
     },
 }
 
@@ -568,10 +578,20 @@ fn main() -> Result<()> {
             threads,
             report,
             peers,
-        } => match scene {
-            Some(scene) => bench::bench(&scene, steps, &threads, report.as_deref(), peers)?,
-            None => bench::suite(&threads, &workload, report.as_deref(), peers)?,
-        },
+            rounds,
+            budget,
+        } => {
+            let how = bench::Timing {
+                threads,
+                rounds,
+                budget,
+                steps,
+            };
+            match scene {
+                Some(scene) => bench::bench(&scene, &how, report.as_deref(), peers)?,
+                None => bench::suite(&how, &workload, report.as_deref(), peers)?,
+            }
+        }
     }
     Ok(())
 }
