@@ -17,7 +17,11 @@
 //! - A pair whose partner lies beyond its owner's range is a *cross* pair. The cross pairs are
 //!   computed first, in a phase of their own (they are owned by the last `span` particles of a
 //!   range, `span` being the largest index distance of a pair); their results are kept in list
-//!   order. Each task then starts its particles' sums with the cross pairs that reach into its
+//!   order. Each range's cross pairs are cut in two halves of equal count
+//!   ([`Plan::halve`]), each a task of that phase ([`for_halves`]): with two threads the
+//!   second range has none of its own, and one thread computing all of the first range's
+//!   would leave the other waiting (50k spheres at rest, 2 ranges: about 3,800 cross pairs,
+//!   5 % of a step). Each task then starts its particles' sums with the cross pairs that reach into its
 //!   range, from earlier ranges in range order: these come first in list order too.
 //!
 //! So every particle's sum has the order of the serial walk, for any split (any number of
@@ -36,6 +40,9 @@ pub struct Plan {
     /// Per range: its first pair whose partner may lie beyond the range (its owner is within
     /// `span` of the range's end); no pair before it is a cross pair.
     pub cross: Vec<usize>,
+    /// Per range: where the second half of its cross pairs starts ([`Plan::halve`]), in
+    /// `cross[t]..=pairs[t + 1]`.
+    pub mids: Vec<usize>,
 }
 
 /// One range of a [`Plan`], as its task walks it.
@@ -103,6 +110,36 @@ impl Plan {
             } else {
                 first_owned_by(a1.saturating_sub(span).max(a0))
             });
+        }
+    }
+
+    /// Sets [`Plan::mids`]: range t's cross pairs (those of `cross[t]..pairs[t + 1]` whose
+    /// `partner` is at or beyond the range's end) split at the pair after which half of them
+    /// (rounded down) come, so that the two halves of the cross phase have equal counts. One
+    /// pass and a half over those pairs' partners (a few microseconds).
+    pub fn halve(&mut self, partner: impl Fn(usize) -> usize) {
+        self.mids.clear();
+        for t in 0..self.tasks() {
+            let Range { a1, k1, kc, .. } = self.range(t);
+            let total = (kc..k1).filter(|&k| partner(k) >= a1).count();
+            let (mut mid, mut seen) = (kc, 0);
+            while seen < total / 2 {
+                seen += usize::from(partner(mid) >= a1);
+                mid += 1;
+            }
+            self.mids.push(mid);
+        }
+    }
+
+    /// Where piece `p` of the cross phase starts in the pair list: piece 2t is range t's pairs
+    /// before `mids[t]`, piece 2t + 1 the rest of them ([`for_halves`]); piece 2 × tasks is
+    /// the end of the list.
+    #[inline(always)]
+    pub fn piece_start(&self, p: usize) -> usize {
+        if p % 2 == 0 {
+            self.pairs[p / 2]
+        } else {
+            self.mids[p / 2]
         }
     }
 
@@ -253,6 +290,31 @@ pub fn for_ranges<P: Split, Q: Split, O: Send, F: Fn(usize, P, Q, &mut O) + Sync
     );
 }
 
+/// Calls `leaf(p, pairs of piece p, storage of piece p)` for the pieces `p0..p1` of `plan`'s
+/// cross phase in parallel (piece 2t: range t's pairs before `mids[t]`, piece 2t + 1: the rest
+/// of range t's pairs; [`Plan::piece_start`]); `pairs` covers exactly those pieces, `own` has
+/// one item per piece. Needs [`Plan::halve`] after the build.
+pub fn for_halves<P: Split, O: Send, F: Fn(usize, P, &mut O) + Sync>(
+    plan: &Plan,
+    p0: usize,
+    p1: usize,
+    pairs: P,
+    own: &mut [O],
+    leaf: &F,
+) {
+    if p1 - p0 <= 1 {
+        leaf(p0, pairs, &mut own[0]);
+        return;
+    }
+    let pm = (p0 + p1) / 2;
+    let (pl, pr) = pairs.split_at(plan.piece_start(pm) - plan.piece_start(p0));
+    let (ol, or) = own.split_at_mut(pm - p0);
+    rayon::join(
+        || for_halves(plan, p0, pm, pl, ol, leaf),
+        || for_halves(plan, pm, p1, pr, or, leaf),
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -311,6 +373,25 @@ mod tests {
                 }
             }
             assert_eq!(plan.cross[2], pairs.len());
+            // The halves of each range's cross pairs: in order, covering them, of equal
+            // counts (the first rounded down).
+            plan.halve(|k| pairs[k].1);
+            assert_eq!(plan.mids.len(), 3);
+            for t in 0..plan.tasks() {
+                let (a1, kc, mid, k1) = (
+                    plan.parts[t + 1],
+                    plan.cross[t],
+                    plan.mids[t],
+                    plan.pairs[t + 1],
+                );
+                assert!(kc <= mid && mid <= k1, "{c:?}: range {t}: mid {mid}");
+                let count = |r: std::ops::Range<usize>| r.filter(|&k| pairs[k].1 >= a1).count();
+                let (first, second) = (count(kc..mid), count(mid..k1));
+                assert_eq!(first, (first + second) / 2, "{c:?}: range {t}");
+                assert_eq!(plan.piece_start(2 * t), plan.pairs[t]);
+                assert_eq!(plan.piece_start(2 * t + 1), mid);
+            }
+            assert_eq!(plan.piece_start(6), pairs.len());
         }
         assert_eq!(Plan::first_owned(own, 0, pairs.len(), 3), 6);
     }

@@ -151,6 +151,9 @@ struct Spill<const D: usize> {
     res: PairRes<D>,
 }
 
+/// A range's spills: the results of the two halves of its cross pairs, in list order.
+type Mine<'a, const D: usize> = (&'a [Spill<D>], &'a [Spill<D>]);
+
 /// Scratch per particle and per task for one force evaluation. The budget's and the rolling
 /// parts are empty unless tracked or selected.
 #[derive(Clone, Debug, Default)]
@@ -167,7 +170,8 @@ struct Scratch<const D: usize> {
     part_roll: Vec<f64>,
     /// The split of the evaluation into tasks (reused storage).
     plan: Plan,
-    /// Per task: the results of its cross pairs in contact, in list order.
+    /// Per piece of the cross phase (two per range, `schedule::for_halves`): the results of
+    /// its cross pairs in contact, in list order.
     spills: Vec<Vec<Spill<D>>>,
     /// Per task: the seconds its walk took (0 with one task: not timed).
     task_out: Vec<f64>,
@@ -708,9 +712,11 @@ impl<const D: usize> Simulation<D> {
         );
         let cuts = s.balance.cuts(tasks);
         s.plan.build(owner, np, n, tasks, span, cuts);
+        s.plan.halve(|k| partner(pi, pj, k));
         let plan = &s.plan;
         let tasks = plan.tasks();
-        s.spills.resize_with(tasks, Vec::new);
+        // Two pieces of the cross phase per range (`schedule::for_halves`).
+        s.spills.resize_with(2 * tasks, Vec::new);
         s.task_out.resize(tasks, 0.0);
         // Each task's walk is timed for the balance when there are several.
         let timed = tasks > 1;
@@ -806,20 +812,25 @@ impl<const D: usize> Simulation<D> {
             };
         // Phase 1: the cross pairs of each range (partner beyond the range), in list order,
         // at the velocities before this step's second half kick (all of them: no range has
-        // advanced its own yet).
+        // advanced its own yet); each range's in two pieces of equal count, piece 2t + h
+        // keeping the results of half h of range t's.
         let all = Vel {
             v: &v[..],
             omega: &omega[..],
             at: 0,
         };
-        let cross_phase = |task: usize, mut pm: PairsMut<'_, D>, _: (), out: &mut Vec<Spill<D>>| {
+        let cross_phase = |p: usize, mut pm: PairsMut<'_, D>, out: &mut Vec<Spill<D>>| {
             out.clear();
-            let Range { a1, k0, k1, kc, .. } = plan.range(task);
-            for kk in kc..k1 {
+            let t = p / 2;
+            let Range { a1, k1, kc, .. } = plan.range(t);
+            let mid = plan.mids[t];
+            let (from, to) = if p % 2 == 0 { (kc, mid) } else { (mid, k1) };
+            let at = plan.piece_start(p);
+            for kk in from..to {
                 if partner(pi, pj, kk) < a1 {
                     continue;
                 }
-                if let Some(res) = law_at(&mut pm, kk - k0, kk, all) {
+                if let Some(res) = law_at(&mut pm, kk - at, kk, all) {
                     out.push(Spill { k: kk as u32, res });
                 }
             }
@@ -829,7 +840,7 @@ impl<const D: usize> Simulation<D> {
             rhist: if R::HISTORY { &mut nl.rhist } else { &mut [] },
             touch: &mut [],
         };
-        schedule::for_ranges(plan, 0, tasks, pairs, (), &mut s.spills, &cross_phase);
+        schedule::for_halves(plan, 0, 2 * tasks, pairs, &mut s.spills, &cross_phase);
         let spills = &s.spills;
         // A range's sums start at zero, then take the cross pairs of earlier ranges that reach
         // into it (in range order, each in list order: their order in the serial walk).
@@ -855,7 +866,7 @@ impl<const D: usize> Simulation<D> {
                 po.coh.fill(CohSum::ZERO);
             }
             po.troll.fill(Vector3::zeros());
-            for from in &spills[..task] {
+            for from in &spills[..2 * task] {
                 for sp in from {
                     let kk = sp.k as usize;
                     let b = partner(pi, pj, kk);
@@ -1013,11 +1024,16 @@ impl<const D: usize> Simulation<D> {
             cs
         };
         // A cross pair met in its owner's walk: its owner's side, from the spill (`c` is the
-        // cursor into the range's spills, which are in list order; a cross pair out of contact
-        // has none).
+        // cursor into the range's spills, its two pieces one after the other, in list order; a
+        // cross pair out of contact has none).
         let cross_owner =
-            |kk: usize, mine: &[Spill<D>], c: &mut usize, po: &mut PartsMut<'_, D>, a0: usize| {
-                if let Some(sp) = mine.get(*c).filter(|sp| sp.k as usize == kk) {
+            |kk: usize, mine: Mine<'_, D>, c: &mut usize, po: &mut PartsMut<'_, D>, a0: usize| {
+                let (first, second) = mine;
+                let next = match c.checked_sub(first.len()) {
+                    None => first.get(*c),
+                    Some(q) => second.get(q),
+                };
+                if let Some(sp) = next.filter(|sp| sp.k as usize == kk) {
                     let o = owner(kk);
                     let i_side = o == pi[kk] as usize;
                     if sparse {
@@ -1035,7 +1051,7 @@ impl<const D: usize> Simulation<D> {
             |task: usize, mut pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
                 let clock = timed.then(std::time::Instant::now);
                 let Range { a0, a1, k0, k1, kc } = plan.range(task);
-                let mine = &spills[task][..];
+                let mine = (&spills[2 * task][..], &spills[2 * task + 1][..]);
                 start(task, &mut po);
                 let (mut e, mut k, mut c) = (a0, k0, 0);
                 while e < a1 {
@@ -1068,7 +1084,7 @@ impl<const D: usize> Simulation<D> {
             |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
                 let clock = timed.then(std::time::Instant::now);
                 let Range { a0, a1, k0, k1, kc } = plan.range(task);
-                let mine = &spills[task][..];
+                let mine = (&spills[2 * task][..], &spills[2 * task + 1][..]);
                 start(task, &mut po);
                 let (hist, touch) = (pm.hist, pm.touch);
                 let flush = |bt: &mut Batch<D>, hist: &mut [Vect<D>], po: &mut PartsMut<'_, D>| {
