@@ -136,7 +136,7 @@ impl Plan {
     /// the end of the list.
     #[inline(always)]
     pub fn piece_start(&self, p: usize) -> usize {
-        if p % 2 == 0 {
+        if p.is_multiple_of(2) {
             self.pairs[p / 2]
         } else {
             self.mids[p / 2]
