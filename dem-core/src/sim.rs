@@ -824,7 +824,11 @@ impl<const D: usize> Simulation<D> {
             let t = p / 2;
             let Range { a1, k1, kc, .. } = plan.range(t);
             let mid = plan.mids[t];
-            let (from, to) = if p.is_multiple_of(2) { (kc, mid) } else { (mid, k1) };
+            let (from, to) = if p.is_multiple_of(2) {
+                (kc, mid)
+            } else {
+                (mid, k1)
+            };
             let at = plan.piece_start(p);
             for kk in from..to {
                 if partner(pi, pj, kk) < a1 {
