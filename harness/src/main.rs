@@ -188,7 +188,7 @@ enum Command {
         /// Steps timed per thread count, instead of each suite workload's own (with --scene:
         /// default 1000). `--workload e-column-paper --steps 60000` times the column's full
         /// 0.6 s.
-        #[arg(long)]
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,
         /// Only these workloads of the suite (by name).
         #[arg(long, value_delimiter = ',')]
@@ -204,8 +204,8 @@ enum Command {
         peers: bool,
         /// Rounds of each code per thread count; the best is reported, the slowest beside it
         /// (default: 2 with --peers, else 1).
-        #[arg(long)]
-        rounds: Option<usize>,
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        rounds: Option<u64>,
         /// The energy-budget settings timed: `both` (the scene's and, when it books the budget,
         /// without), `scene`, or `off` (without only: what LAMMPS computes).
         #[arg(long, value_enum, default_value_t = bench::Budgets::Both)]
@@ -583,7 +583,7 @@ fn main() -> Result<()> {
         } => {
             let how = bench::Timing {
                 threads,
-                rounds,
+                rounds: rounds.map(|r| r as usize),
                 budget,
                 steps,
             };
