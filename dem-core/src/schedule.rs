@@ -276,18 +276,8 @@ pub fn for_ranges<P: Split, Q: Split, O: Send, F: Fn(usize, P, Q, &mut O) + Sync
     own: &mut [O],
     leaf: &F,
 ) {
-    if t1 - t0 <= 1 {
-        leaf(t0, pairs, parts, &mut own[0]);
-        return;
-    }
-    let tm = (t0 + t1) / 2;
-    let (pl, pr) = pairs.split_at(plan.pairs[tm] - plan.pairs[t0]);
-    let (ql, qr) = parts.split_at(plan.parts[tm] - plan.parts[t0]);
-    let (ol, or) = own.split_at_mut(tm - t0);
-    rayon::join(
-        || for_ranges(plan, t0, tm, pl, ql, ol, leaf),
-        || for_ranges(plan, tm, t1, pr, qr, or, leaf),
-    );
+    let starts = |t: usize| (plan.pairs[t], plan.parts[t]);
+    fork(&starts, t0, t1, pairs, parts, own, leaf);
 }
 
 /// Calls `leaf(p, pairs of piece p, storage of piece p)` for the pieces `p0..p1` of `plan`'s
@@ -302,16 +292,34 @@ pub fn for_halves<P: Split, O: Send, F: Fn(usize, P, &mut O) + Sync>(
     own: &mut [O],
     leaf: &F,
 ) {
-    if p1 - p0 <= 1 {
-        leaf(p0, pairs, &mut own[0]);
+    let starts = |p: usize| (plan.piece_start(p), 0);
+    let leaf = |p: usize, pm: P, _: (), o: &mut O| leaf(p, pm, o);
+    fork(&starts, p0, p1, pairs, (), own, &leaf);
+}
+
+/// The recursive split of [`for_ranges`] and [`for_halves`]: items `t0..t1`, item t's pairs
+/// and particles starting at `starts(t)`, halved and joined until one item is left.
+fn fork<P: Split, Q: Split, O: Send, F: Fn(usize, P, Q, &mut O) + Sync>(
+    starts: &(impl Fn(usize) -> (usize, usize) + Sync),
+    t0: usize,
+    t1: usize,
+    pairs: P,
+    parts: Q,
+    own: &mut [O],
+    leaf: &F,
+) {
+    if t1 - t0 <= 1 {
+        leaf(t0, pairs, parts, &mut own[0]);
         return;
     }
-    let pm = (p0 + p1) / 2;
-    let (pl, pr) = pairs.split_at(plan.piece_start(pm) - plan.piece_start(p0));
-    let (ol, or) = own.split_at_mut(pm - p0);
+    let tm = (t0 + t1) / 2;
+    let ((k0, a0), (km, am)) = (starts(t0), starts(tm));
+    let (pl, pr) = pairs.split_at(km - k0);
+    let (ql, qr) = parts.split_at(am - a0);
+    let (ol, or) = own.split_at_mut(tm - t0);
     rayon::join(
-        || for_halves(plan, p0, pm, pl, ol, leaf),
-        || for_halves(plan, pm, p1, pr, or, leaf),
+        || fork(starts, t0, tm, pl, ql, ol, leaf),
+        || fork(starts, tm, t1, pr, qr, or, leaf),
     );
 }
 
