@@ -13,8 +13,17 @@
 //!   in the arrays at every step is the same for any skin (and any thread count).
 //! - Each pair is stored once, oriented by id (`id[pi] < id[pj]`), and carries its tangential
 //!   history and, with a rolling model that has one (EPSD2), its rolling history; histories
-//!   survive rebuilds and re-sorts (looked up by the id pair). Without such a model the rolling
-//!   history is empty and costs nothing.
+//!   survive rebuilds and re-sorts. A build without a re-sort, with the particles where the
+//!   last build left them (the same ids at the same indices), merges the old and the new list,
+//!   both in (owner, partner) order, in parallel by owner; after a re-sort (or with a list
+//!   loaded or edited) the histories are looked up by id pair. The two give the same bits
+//!   (tested below). Without such a model the rolling history is empty and costs nothing.
+//! - The search bins the particles on a grid of edge 2 R_max + skin padded with a layer of
+//!   empty cells, and copies their positions and radii in cell order, so that a particle's
+//!   candidates are 3^(D-1) contiguous runs (rows of 3 cells along the fastest axis), tested
+//!   without branches. With the merge, this took 45 % off each rebuild of the paper column
+//!   flowing (107k spheres from t = 0.2 s, 2 threads, 1,000 steps with 64 builds: 3.1–3.5 s
+//!   of rebuilds against 5.6–6.5 s, the runs interleaved), for the same list.
 //! - The pairs are ordered by (owner, partner): the owner is the one of the two that comes first
 //!   in the arrays, the partner the other. The force pass ([`crate::sim`]) adds each pair's
 //!   force to both particles in list order, so every particle sums its contacts in the order of
@@ -80,6 +89,175 @@ pub struct NeighborList<const D: usize> {
     /// integration pass and not counted here.
     #[serde(skip)]
     pub search_seconds: f64,
+    /// The rebuild's working arrays and the ids at the last build (not state: not saved; a
+    /// loaded list starts without them and its first rebuild finds the histories by id).
+    #[serde(skip)]
+    scratch: Scratch<D>,
+}
+
+/// Owners per task of the pair search.
+const CHUNK: usize = 2048;
+
+/// The rebuild's working arrays, kept between builds so that a build allocates nothing once
+/// the sizes have settled, and the particle ids in array order at the last build.
+#[derive(Clone, Debug, Default)]
+struct Scratch<const D: usize> {
+    /// Ids at the last build (which particle each index held).
+    ids: Vec<u32>,
+    /// Search-grid cell of each particle.
+    cells: Vec<u32>,
+    /// Members of cell c: `members[cell_start[c]..cell_start[c + 1]]`, ascending.
+    cell_start: Vec<u32>,
+    fill: Vec<u32>,
+    members: Vec<u32>,
+    /// Positions and radii of `members`, in that order.
+    mx: Vec<Vect<D>>,
+    mr: Vec<f64>,
+    /// Per search task: its pairs (and carried histories).
+    parts: Vec<Part<D>>,
+    /// The other buffers of the list (the previous build's, swapped in and out).
+    pi: Vec<u32>,
+    pj: Vec<u32>,
+    hist: Vec<Vect<D>>,
+    rhist: Vec<Vector3<f64>>,
+}
+
+impl<const D: usize> Scratch<D> {
+    /// Bins the particles at `x` (radii `r`) on `grid`: `cells`, `cell_start`, `members` and
+    /// the copies `mx`, `mr`.
+    fn bin(&mut self, grid: &Grid<D>, x: &[Vect<D>], r: &[f64]) {
+        let n = x.len();
+        self.cells.clear();
+        self.cells.par_extend(
+            x.par_iter()
+                .with_min_len(4096)
+                .map(|x| grid.cell_of(x) as u32),
+        );
+        self.cell_start.clear();
+        self.cell_start.resize(grid.n_cells + 1, 0);
+        for &c in &self.cells {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..grid.n_cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.fill.clone_from(&self.cell_start);
+        self.members.clear();
+        self.members.resize(n, 0);
+        for (a, &c) in self.cells.iter().enumerate() {
+            self.members[self.fill[c as usize] as usize] = a as u32;
+            self.fill[c as usize] += 1;
+        }
+        let members = &self.members;
+        self.mx.clear();
+        self.mx.par_extend(
+            members
+                .par_iter()
+                .with_min_len(4096)
+                .map(|&b| x[b as usize]),
+        );
+        self.mr.clear();
+        self.mr.par_extend(
+            members
+                .par_iter()
+                .with_min_len(4096)
+                .map(|&b| r[b as usize]),
+        );
+    }
+}
+
+/// One search task's output.
+#[derive(Clone, Debug, Default)]
+struct Part<const D: usize> {
+    /// Candidates of the current owner (a buffer).
+    mine: Vec<u32>,
+    pi: Vec<u32>,
+    pj: Vec<u32>,
+    hist: Vec<Vect<D>>,
+    rhist: Vec<Vector3<f64>>,
+}
+
+impl<const D: usize> Part<D> {
+    fn clear(&mut self) {
+        self.pi.clear();
+        self.pj.clear();
+        self.hist.clear();
+        self.rhist.clear();
+    }
+}
+
+/// A pair's place in the schedule order: (owner, partner).
+#[inline(always)]
+fn schedule_key(pi: &[u32], pj: &[u32], k: usize) -> (u32, u32) {
+    (pi[k].min(pj[k]), pi[k].max(pj[k]))
+}
+
+/// Whether the pairs are in strictly ascending (owner, partner) order.
+fn in_schedule_order(pi: &[u32], pj: &[u32]) -> bool {
+    pi.len() == pj.len()
+        && (1..pi.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .all(|k| schedule_key(pi, pj, k - 1) < schedule_key(pi, pj, k))
+}
+
+/// The first pair whose owner is at least `a` in a list in schedule order (the pair count if
+/// none).
+fn first_of_owner(pi: &[u32], pj: &[u32], a: usize) -> usize {
+    let (mut lo, mut hi) = (0, pi.len());
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if owner(pi, pj, mid) < a {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// A history as the next list takes it: one that compares equal to zero starts again at +0,
+/// as a new contact does (the same rule as [`OldHistories`]).
+#[inline(always)]
+fn carried<const D: usize>(h: Vect<D>) -> Vect<D> {
+    if h == Vect::<D>::zeros() {
+        Vect::<D>::zeros()
+    } else {
+        h
+    }
+}
+
+/// [`carried`] for a rolling history.
+#[inline(always)]
+fn carried3(m: Vector3<f64>) -> Vector3<f64> {
+    if m == Vector3::zeros() {
+        Vector3::zeros()
+    } else {
+        m
+    }
+}
+
+/// Writes the parts' vectors (`part(t)` of each part `t`) one after the other into `out`, in
+/// parallel.
+fn concat<P: Sync, T: Copy + Send + Sync>(
+    out: &mut Vec<T>,
+    parts: &[P],
+    part: impl Fn(&P) -> &Vec<T> + Sync,
+    fill: T,
+) {
+    let total = parts.iter().map(|t| part(t).len()).sum();
+    out.clear();
+    out.resize(total, fill);
+    let mut dst: Vec<&mut [T]> = Vec::with_capacity(parts.len());
+    let mut rest = &mut out[..];
+    for t in parts {
+        let (d, r) = std::mem::take(&mut rest).split_at_mut(part(t).len());
+        dst.push(d);
+        rest = r;
+    }
+    dst.into_par_iter()
+        .zip(parts.par_iter())
+        .for_each(|(d, t)| d.copy_from_slice(part(t)));
 }
 
 impl<const D: usize> NeighborList<D> {
@@ -143,19 +321,30 @@ impl<const D: usize> NeighborList<D> {
         let n = p.len();
         self.touch.clear();
         let carry_rolling = rolling.is_some() && self.rhist.len() == self.pi.len();
-        // 1. Old histories by id pair.
-        let old = OldHistories::collect(
-            &self.pi,
-            &self.pj,
-            &p.id,
-            &self.hist,
-            carry_rolling.then_some(&self.rhist[..]),
-        );
+        let resort = sort || self.x_sort.len() != n;
+        // 1. How the histories are carried over. Without a re-sort, and with the same
+        // particles at the same indices as at the last build (their ids), a pair keeps its
+        // (owner, partner) indices, and old and new lists are both in that order: the new list
+        // takes each history by a merge of the two, in parallel by owner. Otherwise (a re-sort,
+        // a list loaded or edited) the old histories are found by id pair.
+        let by_index = !resort
+            && self.scratch.ids == p.id
+            && self.hist.len() == self.pi.len()
+            && in_schedule_order(&self.pi, &self.pj);
+        let old = (!by_index).then(|| {
+            OldHistories::collect(
+                &self.pi,
+                &self.pj,
+                &p.id,
+                &self.hist,
+                carry_rolling.then_some(&self.rhist[..]),
+            )
+        });
         let r_max = p.max_radius();
         // 2. The re-sort, when due, by (cell, id) on a grid of edge 2 R_max: no skin in it (the
         // keys are unique, so the order is that of any sort).
-        if sort || self.x_sort.len() != n {
-            let grid = Grid::new(&p.x, 2.0 * r_max);
+        if resort {
+            let grid = Grid::new(&p.x, 2.0 * r_max, false);
             let mut keys: Vec<(u64, u32)> = (0..n)
                 .into_par_iter()
                 .with_min_len(4096)
@@ -172,7 +361,7 @@ impl<const D: usize> NeighborList<D> {
                     }
                 }
             }
-            self.x_sort = p.x.clone();
+            self.x_sort.clone_from(&p.x);
             self.sorts += 1;
         }
         if stride > 0 {
@@ -182,107 +371,152 @@ impl<const D: usize> NeighborList<D> {
                 }
             }
         }
-        // 3. The search grid (edge 2 R_max + skin) and its cells' particles (ascending).
-        let grid = Grid::new(&p.x, 2.0 * r_max + self.skin);
-        let cells: Vec<u32> =
-            p.x.par_iter()
-                .with_min_len(4096)
-                .map(|x| grid.cell_of(x) as u32)
-                .collect();
-        let mut cell_start = vec![0u32; grid.n_cells + 1];
-        for &c in &cells {
-            cell_start[c as usize + 1] += 1;
-        }
-        for c in 0..grid.n_cells {
-            cell_start[c + 1] += cell_start[c];
-        }
-        let mut fill = cell_start.clone();
-        let mut members = vec![0u32; n];
-        for (a, &c) in cells.iter().enumerate() {
-            members[fill[c as usize] as usize] = a as u32;
-            fill[c as usize] += 1;
-        }
-        drop(fill);
+        // 3. The search grid (edge 2 R_max + skin), its cells' particles (`members`, by cell),
+        // and their positions and radii copied in that order: a particle's candidates are
+        // 3^(D-1) contiguous runs of these arrays, one per row of up to 3 cells along the
+        // grid's fastest axis.
+        let grid = Grid::new(&p.x, 2.0 * r_max + self.skin, true);
+        let skin = self.skin;
+        let (x, r, id) = (&p.x, &p.radius, &p.id);
+        let Self {
+            pi: old_pi,
+            pj: old_pj,
+            hist: old_hist,
+            rhist: old_rhist,
+            scratch: s,
+            ..
+        } = self;
+        s.bin(&grid, x, r);
+        let (row_off, rows) = grid.row_offsets();
         // 4. Pairs within R_i + R_j + skin, stored once, ordered by (owner a, the first of the
         // two in the arrays; partner b) and oriented by id (id[i] < id[j]). Found in parallel
         // over fixed chunks of owners, concatenated in chunk order: the order of a serial scan.
-        let skin = self.skin;
-        let (x, r, id) = (&p.x, &p.radius, &p.id);
-        const CHUNK: usize = 2048;
-        let chunks: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(CHUNK))
-            .into_par_iter()
-            .map(|c| {
-                let mut out = Vec::with_capacity(8 * CHUNK);
-                let mut mine: Vec<u32> = Vec::with_capacity(64);
-                for a in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    mine.clear();
-                    grid.for_neighbor_cells(cells[a] as usize, |cell| {
-                        let lo = cell_start[cell] as usize;
-                        let hi = cell_start[cell + 1] as usize;
-                        for &b in &members[lo..hi] {
-                            let b = b as usize;
-                            if b <= a {
-                                continue;
+        // With `by_index`, each chunk also takes its pairs' histories from the old list.
+        let n_chunks = n.div_ceil(CHUNK);
+        s.parts.resize_with(n_chunks, Default::default);
+        let (cell_start, members, mx, mr) = (&s.cell_start, &s.members, &s.mx, &s.mr);
+        let (old_pi, old_pj, old_hist) = (&old_pi[..], &old_pj[..], &old_hist[..]);
+        let old_rhist = if carry_rolling { &old_rhist[..] } else { &[] };
+        let with_rolling = rolling.is_some();
+        s.parts[..n_chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, part)| {
+                part.clear();
+                let owners = c * CHUNK..((c + 1) * CHUNK).min(n);
+                // The old list's first pair of this chunk's owners.
+                let mut q = if by_index {
+                    first_of_owner(old_pi, old_pj, owners.start)
+                } else {
+                    0
+                };
+                let mut runs = [(0usize, 0usize); 9];
+                for a in owners {
+                    let (xa, ra, a32) = (x[a], r[a], a as u32);
+                    let cell = grid.cell_of(&xa) as isize;
+                    let mut total = 0;
+                    for (run, &off) in runs.iter_mut().zip(&row_off[..rows]) {
+                        let mid = (cell + off) as usize;
+                        *run = (cell_start[mid - 1] as usize, cell_start[mid + 2] as usize);
+                        total += run.1 - run.0;
+                    }
+                    let k = rows;
+                    if part.mine.len() < total {
+                        part.mine.resize(total, 0);
+                    }
+                    // Branch-free: every candidate is written, and the count advances past it
+                    // when it comes later in the arrays and lies within reach.
+                    let mut len = 0;
+                    for &(lo, hi) in &runs[..k] {
+                        let (mb, mxs, mrs) = (&members[lo..hi], &mx[lo..hi], &mr[lo..hi]);
+                        for t in 0..mb.len() {
+                            let b = mb[t];
+                            let cut = ra + mrs[t] + skin;
+                            let near = (xa - mxs[t]).norm_squared() < cut * cut;
+                            part.mine[len] = b;
+                            len += ((b > a32) & near) as usize;
+                        }
+                    }
+                    let mine = &mut part.mine[..len];
+                    mine.sort_unstable();
+                    for &b in mine.iter() {
+                        let (i, j) = if id[a] < id[b as usize] {
+                            (a32, b)
+                        } else {
+                            (b, a32)
+                        };
+                        part.pi.push(i);
+                        part.pj.push(j);
+                        if by_index {
+                            let key = (a32, b);
+                            while q < old_pi.len() && schedule_key(old_pi, old_pj, q) < key {
+                                q += 1;
                             }
-                            let cut = r[a] + r[b] + skin;
-                            if (x[a] - x[b]).norm_squared() < cut * cut {
-                                mine.push(b as u32);
+                            let found = q < old_pi.len() && schedule_key(old_pi, old_pj, q) == key;
+                            part.hist.push(if found {
+                                carried(old_hist[q])
+                            } else {
+                                Vect::<D>::zeros()
+                            });
+                            if with_rolling {
+                                part.rhist.push(match old_rhist.get(q) {
+                                    Some(&m) if found => carried3(m),
+                                    _ => Vector3::zeros(),
+                                });
                             }
                         }
-                    });
-                    mine.sort_unstable();
-                    for &b in &mine {
-                        let b = b as usize;
-                        out.push(if id[a] < id[b] {
-                            (a as u32, b as u32)
-                        } else {
-                            (b as u32, a as u32)
-                        });
                     }
                 }
-                out
-            })
-            .collect();
-        let n_pairs: usize = chunks.iter().map(Vec::len).sum();
-        self.pi.clear();
-        self.pj.clear();
-        self.pi.reserve(n_pairs);
-        self.pj.reserve(n_pairs);
-        for list in &chunks {
-            for &(i, j) in list {
-                self.pi.push(i);
-                self.pj.push(j);
-            }
+            });
+        let parts = &s.parts[..n_chunks];
+        concat(&mut s.pi, parts, |t| &t.pi, 0);
+        concat(&mut s.pj, parts, |t| &t.pj, 0);
+        if by_index {
+            concat(&mut s.hist, parts, |t| &t.hist, Vect::<D>::zeros());
+            concat(&mut s.rhist, parts, |t| &t.rhist, Vector3::zeros());
         }
-        drop(chunks);
-        // 5. Histories back by id pair.
-        let (pi, pj) = (&self.pi, &self.pj);
-        let found: Vec<Option<u32>> = (0..n_pairs)
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|k| old.find(id[pi[k] as usize], id[pj[k] as usize]))
-            .collect();
-        self.hist = found
-            .par_iter()
-            .with_min_len(4096)
-            .map(|f| f.map_or_else(Vect::<D>::zeros, |q| old.hist[q as usize]))
-            .collect();
-        self.rhist = if rolling.is_some() {
-            found
+        // The new list in place; the old one's buffers are kept for the next build.
+        std::mem::swap(&mut self.pi, &mut self.scratch.pi);
+        std::mem::swap(&mut self.pj, &mut self.scratch.pj);
+        if by_index {
+            std::mem::swap(&mut self.hist, &mut self.scratch.hist);
+            std::mem::swap(&mut self.rhist, &mut self.scratch.rhist);
+        }
+        // 5. Otherwise the histories back by id pair.
+        if let Some(old) = old {
+            let n_pairs = self.pi.len();
+            let (pi, pj) = (&self.pi, &self.pj);
+            let found: Vec<Option<u32>> = (0..n_pairs)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|k| old.find(id[pi[k] as usize], id[pj[k] as usize]))
+                .collect();
+            self.hist = found
                 .par_iter()
                 .with_min_len(4096)
-                // Empty when the rolling histories were not carried: then all start at zero.
-                .map(|f| {
-                    f.and_then(|q| old.rhist.get(q as usize).copied())
-                        .unwrap_or_else(Vector3::zeros)
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
+                .map(|f| f.map_or_else(Vect::<D>::zeros, |q| old.hist[q as usize]))
+                .collect();
+            self.rhist = if rolling.is_some() {
+                found
+                    .par_iter()
+                    .with_min_len(4096)
+                    // Empty when the rolling histories were not carried: then all start at zero.
+                    .map(|f| {
+                        f.and_then(|q| old.rhist.get(q as usize).copied())
+                            .unwrap_or_else(Vector3::zeros)
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
+        }
+        if rolling.is_none() {
+            self.rhist.clear();
+        }
         // Ordered as built: only the span is left to measure.
         self.span = Some(span(&self.pi, &self.pj));
-        self.x_build = p.x.clone();
+        self.x_build.clone_from(&p.x);
+        self.scratch.ids.clone_from(&p.id);
         self.builds += 1;
     }
 
@@ -545,10 +779,17 @@ fn permute_rows<T: Copy + Send + Sync>(rows: &mut Vec<T>, perm: &[u32], stride: 
 
 /// A dense grid of cubic cells over the particles' bounding box, its cells numbered with the
 /// axis of most cells varying slowest.
+///
+/// With `pad`, a layer of empty cells surrounds the box (`dims` counts them, coordinates
+/// start at 1), so every cell inside has all its neighbours at fixed offsets of its number.
 struct Grid<const D: usize> {
     lo: Vect<D>,
     h: f64,
+    /// Cells per axis, the padding included.
     dims: [usize; D],
+    /// Cells per axis over the box (the padding excluded), and the padding (0 or 1).
+    inner: [usize; D],
+    pad: usize,
     /// The axes from the slowest-varying to the fastest in a cell's number: by falling cell
     /// count, ties with the higher axis first (so a tall box numbers z slowest, then y, x).
     order: [usize; D],
@@ -556,7 +797,7 @@ struct Grid<const D: usize> {
 }
 
 impl<const D: usize> Grid<D> {
-    fn new(x: &[Vect<D>], min_cell: f64) -> Self {
+    fn new(x: &[Vect<D>], min_cell: f64, pad: bool) -> Self {
         let mut lo = Vect::<D>::repeat(f64::INFINITY);
         let mut hi = Vect::<D>::repeat(f64::NEG_INFINITY);
         for p in x {
@@ -587,12 +828,17 @@ impl<const D: usize> Grid<D> {
                     *o = D - 1 - k;
                 }
                 order.sort_by_key(|&k| std::cmp::Reverse(dims[k])); // stable
+                let pad = pad as usize;
+                let inner = dims;
+                let dims = dims.map(|d| d + 2 * pad);
                 return Self {
                     lo,
                     h,
                     dims,
+                    inner,
+                    pad,
                     order,
-                    n_cells: total,
+                    n_cells: dims.iter().product(),
                 };
             }
             h *= ((total as f64) / (max_cells as f64))
@@ -605,7 +851,7 @@ impl<const D: usize> Grid<D> {
     fn coords(&self, x: &Vect<D>) -> [usize; D] {
         let mut c = [0usize; D];
         for k in 0..D {
-            c[k] = (((x[k] - self.lo[k]) / self.h) as usize).min(self.dims[k] - 1);
+            c[k] = (((x[k] - self.lo[k]) / self.h) as usize).min(self.inner[k] - 1) + self.pad;
         }
         c
     }
@@ -624,33 +870,119 @@ impl<const D: usize> Grid<D> {
         l
     }
 
-    /// Calls `f` for each cell adjacent to (and including) `cell`.
-    #[inline]
-    fn for_neighbor_cells(&self, cell: usize, mut f: impl FnMut(usize)) {
-        let mut c = [0usize; D];
-        let mut rest = cell;
+    /// The rows of cells around a cell of a padded grid, as offsets of their middle cells'
+    /// numbers from the cell's (3^(D-1) of them, the first `count`): the rows run along the
+    /// fastest axis of the numbering, so the cells `mid - 1..=mid + 1` of a row are
+    /// consecutive numbers, and their particles one contiguous run of an array sorted by
+    /// cell.
+    fn row_offsets(&self) -> ([isize; 9], usize) {
+        debug_assert_eq!(self.pad, 1, "row offsets need the padding");
+        let mut stride = [0isize; D];
+        let mut s = 1isize;
         for &k in self.order.iter().rev() {
-            c[k] = rest % self.dims[k];
-            rest /= self.dims[k];
+            stride[k] = s;
+            s *= self.dims[k] as isize;
         }
-        let n_off = 3usize.pow(D as u32);
-        for o in 0..n_off {
-            let mut q = [0usize; D];
+        let mut out = [0isize; 9];
+        let count = 3usize.pow(D as u32 - 1);
+        for (o, slot) in out.iter_mut().enumerate().take(count) {
             let mut code = o;
-            let mut ok = true;
-            for k in 0..D {
-                let d = (code % 3) as isize - 1;
+            for &k in &self.order[..D - 1] {
+                *slot += ((code % 3) as isize - 1) * stride[k];
                 code /= 3;
-                let v = c[k] as isize + d;
-                if v < 0 || v >= self.dims[k] as isize {
-                    ok = false;
-                    break;
-                }
-                q[k] = v as usize;
-            }
-            if ok {
-                f(self.linear(&q));
             }
         }
+        (out, count)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 6 × 6 × 6 spheres of radius 1 mm on a jittered lattice of pitch 2.1 mm, so that most
+    /// neighbours lie within reach of a 0.4 mm skin. A fixed LCG keeps it reproducible.
+    fn lattice(seed: u64) -> Particles<3> {
+        let mut p = Particles::<3>::default();
+        let mut s = seed;
+        let mut jitter = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e-4
+        };
+        for i in 0..6 {
+            for j in 0..6 {
+                for k in 0..6 {
+                    let x = Vect::<3>::new(i as f64, j as f64, k as f64) * 2.1e-3;
+                    let d = Vect::<3>::new(jitter(), jitter(), jitter());
+                    p.push(x + d, 1e-3, 2500.0);
+                }
+            }
+        }
+        p
+    }
+
+    /// The merge by index (a rebuild without a re-sort) must carry exactly what the look-up
+    /// by id pair carries, bit for bit, rolling histories included, with the +0 rule for
+    /// histories equal to zero. Reference: the look-up by id (`OldHistories`), forced on a
+    /// copy by forgetting the ids of the last build. Cost: microseconds.
+    #[test]
+    fn the_merge_by_index_carries_what_the_look_up_by_id_carries() {
+        let mut p = lattice(7);
+        let mut nl = NeighborList::<3>::new(4e-4);
+        let mut rows: Vec<Vector3<f64>> = Vec::new();
+        nl.rebuild(&mut p, &mut Vec::<u8>::new(), 0, Some(&mut rows), true);
+        let np = nl.pi.len();
+        assert!(np > 400, "{np} pairs");
+        // Histories: most non-zero, some exactly zero, some −0 (equal to zero, carried as +0).
+        for k in 0..np {
+            let f = k as f64 * 1e-7;
+            nl.hist[k] = match k % 5 {
+                0 => Vect::<3>::zeros(),
+                1 => Vect::<3>::new(-0.0, 0.0, -0.0),
+                _ => Vect::<3>::new(f, -2.0 * f, 0.5 * f),
+            };
+            nl.rhist[k] = match k % 3 {
+                0 => Vector3::zeros(),
+                1 => Vector3::new(0.0, -0.0, 0.0),
+                _ => Vector3::new(-f, f, 3.0 * f),
+            };
+        }
+        // Move every sphere by up to 0.15 mm (less than R_max: no re-sort is due), so that
+        // pairs enter and leave the list.
+        for (a, x) in p.x.iter_mut().enumerate() {
+            let t = a as f64 * 0.37;
+            *x += Vect::<3>::new(t.sin(), t.cos(), (2.0 * t).sin()) * 1.5e-4;
+        }
+        let mut by_id = nl.clone();
+        by_id.scratch.ids.clear();
+        let mut p2 = p.clone();
+        assert!(nl.scratch.ids == p.id && in_schedule_order(&nl.pi, &nl.pj));
+        nl.rebuild(&mut p, &mut Vec::<u8>::new(), 0, Some(&mut rows), false);
+        by_id.rebuild(&mut p2, &mut Vec::<u8>::new(), 0, Some(&mut rows), false);
+        assert_eq!(nl.sorts, 1, "no re-sort in the second build");
+        assert_eq!(nl.pi, by_id.pi);
+        assert_eq!(nl.pj, by_id.pj);
+        let bits3 = |v: &[Vect<3>]| -> Vec<u64> {
+            v.iter()
+                .flat_map(|h| h.iter().map(|c| c.to_bits()))
+                .collect()
+        };
+        assert_eq!(bits3(&nl.hist), bits3(&by_id.hist));
+        assert_eq!(bits3(&nl.rhist), bits3(&by_id.rhist));
+        // The test must see pairs carried, pairs new, and pairs that were dropped.
+        let carried = nl.hist.iter().filter(|h| **h != Vect::<3>::zeros()).count();
+        assert!(
+            carried > 100 && carried < nl.pi.len(),
+            "{carried} of {}",
+            nl.pi.len()
+        );
+        assert_ne!(nl.pi.len(), np, "the move must change the list");
+        // Without the rolling model the rolling histories are dropped on both paths.
+        let mut nl3 = nl.clone();
+        nl3.rebuild(&mut p, &mut Vec::<u8>::new(), 0, None, false);
+        assert!(nl3.rhist.is_empty());
+        assert_eq!(bits3(&nl3.hist), bits3(&nl.hist));
     }
 }
