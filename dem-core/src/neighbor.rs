@@ -127,6 +127,10 @@ impl<const D: usize> Scratch<D> {
     /// the copies `mx`, `mr`.
     fn bin(&mut self, grid: &Grid<D>, x: &[Vect<D>], r: &[f64]) {
         let n = x.len();
+        debug_assert!(
+            grid.n_cells < u32::MAX as usize,
+            "cell numbers are stored as u32"
+        );
         self.cells.clear();
         self.cells.par_extend(
             x.par_iter()
@@ -820,7 +824,8 @@ impl<const D: usize> Grid<D> {
                 } else {
                     usize::MAX / 4
                 };
-                total = total.saturating_mul(dims[k]);
+                // The cap counts the padding too.
+                total = total.saturating_mul(dims[k].saturating_add(2 * pad as usize));
             }
             if total <= max_cells {
                 let mut order = [0usize; D];
