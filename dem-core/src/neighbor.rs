@@ -34,7 +34,7 @@
 use crate::particles::Particles;
 use crate::vector::Vect;
 use crate::walls::{Wall, WallShape};
-use nalgebra::Vector3;
+use nalgebra::{SVector, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -62,7 +62,9 @@ pub struct NeighborList<const D: usize> {
     #[serde(default)]
     pub rhist: Vec<Vector3<f64>>,
     /// Largest index distance |i − j| of a pair, once measured (derived, not saved:
-    /// [`NeighborList::prepare_schedule`] measures it).
+    /// [`NeighborList::prepare_schedule`] measures it). Set only for a list in (owner,
+    /// partner) order, by a rebuild or by that check: code that edits `pi` or `pj` must set
+    /// it to None (the force schedule and the rebuild's merge rely on the order).
     #[serde(skip)]
     pub span: Option<usize>,
     /// Per pair, 1 if its tangential history may be non-zero, 0 if it is +0 (between steps:
@@ -152,21 +154,84 @@ impl<const D: usize> Scratch<D> {
             self.members[self.fill[c as usize] as usize] = a as u32;
             self.fill[c as usize] += 1;
         }
-        let members = &self.members;
-        self.mx.clear();
-        self.mx.par_extend(
-            members
-                .par_iter()
-                .with_min_len(4096)
-                .map(|&b| x[b as usize]),
-        );
-        self.mr.clear();
-        self.mr.par_extend(
-            members
-                .par_iter()
-                .with_min_len(4096)
-                .map(|&b| r[b as usize]),
-        );
+        gather(&mut self.mx, &self.members, x);
+        gather(&mut self.mr, &self.members, r);
+    }
+}
+
+/// `out[k] = src[idx[k]]`, in parallel, into `out`'s buffer.
+fn gather<T: Copy + Send + Sync>(out: &mut Vec<T>, idx: &[u32], src: &[T]) {
+    out.clear();
+    out.par_extend(idx.par_iter().with_min_len(4096).map(|&b| src[b as usize]));
+}
+
+/// A built grid with its particles binned ([`Scratch::bin`]): the search for one particle.
+struct Search<'a, const D: usize> {
+    grid: &'a Grid<D>,
+    /// [`Grid::row_offsets`], the used ones.
+    rows: &'a [isize],
+    cell_start: &'a [u32],
+    members: &'a [u32],
+    mx: &'a [Vect<D>],
+    mr: &'a [f64],
+    skin: f64,
+}
+
+impl<const D: usize> Search<'_, D> {
+    /// The particles after `a` in the arrays within R_a + R_b + skin of it, ascending, as
+    /// `mine[..len]`; returns `len`. Every candidate of the 3^(D-1) runs is tested without a
+    /// branch: written always, counted when it comes later and lies within reach.
+    #[inline]
+    fn later_within_reach(&self, a: usize, xa: &Vect<D>, ra: f64, mine: &mut Vec<u32>) -> usize {
+        let cell = self.grid.cell_of(xa) as isize;
+        let mut runs = [(0usize, 0usize); 9];
+        let mut total = 0;
+        for (run, &off) in runs.iter_mut().zip(self.rows) {
+            let mid = (cell + off) as usize;
+            *run = (
+                self.cell_start[mid - 1] as usize,
+                self.cell_start[mid + 2] as usize,
+            );
+            total += run.1 - run.0;
+        }
+        if mine.len() < total {
+            mine.resize(total, 0);
+        }
+        let a32 = a as u32;
+        let mut len = 0;
+        for &(lo, hi) in &runs[..self.rows.len()] {
+            let (mb, mx, mr) = (&self.members[lo..hi], &self.mx[lo..hi], &self.mr[lo..hi]);
+            for t in 0..mb.len() {
+                let cut = ra + mr[t] + self.skin;
+                let near = (xa - mx[t]).norm_squared() < cut * cut;
+                mine[len] = mb[t];
+                len += ((mb[t] > a32) & near) as usize;
+            }
+        }
+        mine[..len].sort_unstable();
+        len
+    }
+}
+
+/// The list before a rebuild, in schedule order, read by [`OldList::advance_to`] as the new
+/// pairs come in the same order.
+struct OldList<'a, const D: usize> {
+    pi: &'a [u32],
+    pj: &'a [u32],
+    hist: &'a [Vect<D>],
+    /// Empty unless the rolling histories are carried.
+    rhist: &'a [Vector3<f64>],
+}
+
+impl<const D: usize> OldList<'_, D> {
+    /// Moves `q` on to the first old pair not before `key` (owner, partner) and returns it if
+    /// it is that pair.
+    #[inline]
+    fn advance_to(&self, q: &mut usize, key: (usize, usize)) -> Option<usize> {
+        while *q < self.pi.len() && schedule_key(self.pi, self.pj, *q) < key {
+            *q += 1;
+        }
+        (*q < self.pi.len() && schedule_key(self.pi, self.pj, *q) == key).then_some(*q)
     }
 }
 
@@ -192,17 +257,8 @@ impl<const D: usize> Part<D> {
 
 /// A pair's place in the schedule order: (owner, partner).
 #[inline(always)]
-fn schedule_key(pi: &[u32], pj: &[u32], k: usize) -> (u32, u32) {
-    (pi[k].min(pj[k]), pi[k].max(pj[k]))
-}
-
-/// Whether the pairs are in strictly ascending (owner, partner) order.
-fn in_schedule_order(pi: &[u32], pj: &[u32]) -> bool {
-    pi.len() == pj.len()
-        && (1..pi.len())
-            .into_par_iter()
-            .with_min_len(4096)
-            .all(|k| schedule_key(pi, pj, k - 1) < schedule_key(pi, pj, k))
+fn schedule_key(pi: &[u32], pj: &[u32], k: usize) -> (usize, usize) {
+    (owner(pi, pj, k), partner(pi, pj, k))
 }
 
 /// The first pair whose owner is at least `a` in a list in schedule order (the pair count if
@@ -223,21 +279,11 @@ fn first_of_owner(pi: &[u32], pj: &[u32], a: usize) -> usize {
 /// A history as the next list takes it: one that compares equal to zero starts again at +0,
 /// as a new contact does (the same rule as [`OldHistories`]).
 #[inline(always)]
-fn carried<const D: usize>(h: Vect<D>) -> Vect<D> {
-    if h == Vect::<D>::zeros() {
-        Vect::<D>::zeros()
+fn carried<const N: usize>(h: SVector<f64, N>) -> SVector<f64, N> {
+    if h == SVector::<f64, N>::zeros() {
+        SVector::<f64, N>::zeros()
     } else {
         h
-    }
-}
-
-/// [`carried`] for a rolling history.
-#[inline(always)]
-fn carried3(m: Vector3<f64>) -> Vector3<f64> {
-    if m == Vector3::zeros() {
-        Vector3::zeros()
-    } else {
-        m
     }
 }
 
@@ -329,13 +375,14 @@ impl<const D: usize> NeighborList<D> {
         // 1. How the histories are carried over. Without a re-sort, and with the same
         // particles at the same indices as at the last build (their ids), a pair keeps its
         // (owner, partner) indices, and old and new lists are both in that order: the new list
-        // takes each history by a merge of the two, in parallel by owner. Otherwise (a re-sort,
-        // a list loaded or edited) the old histories are found by id pair.
+        // takes each history by a merge of the two, in parallel by owner (`span` is set only
+        // for a list in that order). Otherwise (a re-sort, a list loaded or edited) the old
+        // histories are found by id pair.
         let by_index = !resort
             && self.scratch.ids == p.id
             && self.hist.len() == self.pi.len()
-            && in_schedule_order(&self.pi, &self.pj);
-        let old = (!by_index).then(|| {
+            && self.span.is_some();
+        let by_id = (!by_index).then(|| {
             OldHistories::collect(
                 &self.pi,
                 &self.pj,
@@ -398,9 +445,21 @@ impl<const D: usize> NeighborList<D> {
         // With `by_index`, each chunk also takes its pairs' histories from the old list.
         let n_chunks = n.div_ceil(CHUNK);
         s.parts.resize_with(n_chunks, Default::default);
-        let (cell_start, members, mx, mr) = (&s.cell_start, &s.members, &s.mx, &s.mr);
-        let (old_pi, old_pj, old_hist) = (&old_pi[..], &old_pj[..], &old_hist[..]);
-        let old_rhist = if carry_rolling { &old_rhist[..] } else { &[] };
+        let search = Search {
+            grid: &grid,
+            rows: &row_off[..rows],
+            cell_start: &s.cell_start,
+            members: &s.members,
+            mx: &s.mx,
+            mr: &s.mr,
+            skin,
+        };
+        let old = OldList {
+            pi: &old_pi[..],
+            pj: &old_pj[..],
+            hist: &old_hist[..],
+            rhist: if carry_rolling { &old_rhist[..] } else { &[] },
+        };
         let with_rolling = rolling.is_some();
         s.parts[..n_chunks]
             .par_iter_mut()
@@ -410,63 +469,31 @@ impl<const D: usize> NeighborList<D> {
                 let owners = c * CHUNK..((c + 1) * CHUNK).min(n);
                 // The old list's first pair of this chunk's owners.
                 let mut q = if by_index {
-                    first_of_owner(old_pi, old_pj, owners.start)
+                    first_of_owner(old.pi, old.pj, owners.start)
                 } else {
                     0
                 };
-                let mut runs = [(0usize, 0usize); 9];
                 for a in owners {
-                    let (xa, ra, a32) = (x[a], r[a], a as u32);
-                    let cell = grid.cell_of(&xa) as isize;
-                    let mut total = 0;
-                    for (run, &off) in runs.iter_mut().zip(&row_off[..rows]) {
-                        let mid = (cell + off) as usize;
-                        *run = (cell_start[mid - 1] as usize, cell_start[mid + 2] as usize);
-                        total += run.1 - run.0;
-                    }
-                    let k = rows;
-                    if part.mine.len() < total {
-                        part.mine.resize(total, 0);
-                    }
-                    // Branch-free: every candidate is written, and the count advances past it
-                    // when it comes later in the arrays and lies within reach.
-                    let mut len = 0;
-                    for &(lo, hi) in &runs[..k] {
-                        let (mb, mxs, mrs) = (&members[lo..hi], &mx[lo..hi], &mr[lo..hi]);
-                        for t in 0..mb.len() {
-                            let b = mb[t];
-                            let cut = ra + mrs[t] + skin;
-                            let near = (xa - mxs[t]).norm_squared() < cut * cut;
-                            part.mine[len] = b;
-                            len += ((b > a32) & near) as usize;
-                        }
-                    }
-                    let mine = &mut part.mine[..len];
-                    mine.sort_unstable();
-                    for &b in mine.iter() {
+                    let len = search.later_within_reach(a, &x[a], r[a], &mut part.mine);
+                    for &b in &part.mine[..len] {
                         let (i, j) = if id[a] < id[b as usize] {
-                            (a32, b)
+                            (a as u32, b)
                         } else {
-                            (b, a32)
+                            (b, a as u32)
                         };
                         part.pi.push(i);
                         part.pj.push(j);
                         if by_index {
-                            let key = (a32, b);
-                            while q < old_pi.len() && schedule_key(old_pi, old_pj, q) < key {
-                                q += 1;
-                            }
-                            let found = q < old_pi.len() && schedule_key(old_pi, old_pj, q) == key;
-                            part.hist.push(if found {
-                                carried(old_hist[q])
-                            } else {
-                                Vect::<D>::zeros()
-                            });
+                            let found = old.advance_to(&mut q, (a, b as usize));
+                            part.hist.push(
+                                found.map_or_else(Vect::<D>::zeros, |q| carried(old.hist[q])),
+                            );
                             if with_rolling {
-                                part.rhist.push(match old_rhist.get(q) {
-                                    Some(&m) if found => carried3(m),
-                                    _ => Vector3::zeros(),
-                                });
+                                part.rhist.push(
+                                    found
+                                        .and_then(|q| old.rhist.get(q))
+                                        .map_or_else(Vector3::zeros, |&m| carried(m)),
+                                );
                             }
                         }
                     }
@@ -487,7 +514,7 @@ impl<const D: usize> NeighborList<D> {
             std::mem::swap(&mut self.rhist, &mut self.scratch.rhist);
         }
         // 5. Otherwise the histories back by id pair.
-        if let Some(old) = old {
+        if let Some(old) = by_id {
             let n_pairs = self.pi.len();
             let (pi, pj) = (&self.pi, &self.pj);
             let found: Vec<Option<u32>> = (0..n_pairs)
@@ -963,7 +990,13 @@ mod tests {
         let mut by_id = nl.clone();
         by_id.scratch.ids.clear();
         let mut p2 = p.clone();
-        assert!(nl.scratch.ids == p.id && in_schedule_order(&nl.pi, &nl.pj));
+        // The merge's conditions hold for `nl`: the same ids, and a span (set only for a list
+        // in strictly ascending (owner, partner) order, checked here too).
+        assert!(nl.scratch.ids == p.id && nl.span.is_some());
+        let keys: Vec<_> = (0..nl.pi.len())
+            .map(|k| schedule_key(&nl.pi, &nl.pj, k))
+            .collect();
+        assert!(keys.windows(2).all(|w| w[0] < w[1]));
         nl.rebuild(&mut p, &mut Vec::<u8>::new(), 0, Some(&mut rows), false);
         by_id.rebuild(&mut p2, &mut Vec::<u8>::new(), 0, Some(&mut rows), false);
         assert_eq!(nl.sorts, 1, "no re-sort in the second build");
