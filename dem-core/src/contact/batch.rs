@@ -1,6 +1,7 @@
 //! The pair contact law of [`super::interact`] for a batch of up to [`LANES`] touching pairs at
 //! once, in structure-of-arrays form, so that the compiler evaluates several pairs per
-//! instruction (2 f64 lanes with SSE2, 4 with AVX2 when the CPU has it: [`eval`]).
+//! instruction (2 f64 lanes with SSE2, 4 with AVX2, 8 with AVX-512 when the CPU has them:
+//! [`eval`], through `pulp`'s run-time dispatch).
 //!
 //! It is the same law, operation for operation: Geometry::pair (n = Δx/r, v_n, the slip
 //! v_tr = v_t − (R_i ω_i + R_j ω_j) × n, δ, R_eff, m_eff), then the normal force of the
