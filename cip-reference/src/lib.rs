@@ -72,8 +72,8 @@ pub use solver::{Cip, PhaseSeconds, PhiState, Rect, StepInfo};
 /// AVX-512 or AVX2 on an x86-64 that has it, else the baseline SSE2), so that the loops
 /// inlined into it vectorise eight or four f64 wide instead of two. The same bits on every
 /// CPU: Rust never contracts a * b + c into a fused multiply-add by itself, and each lane does
-/// the scalar operations in the scalar order. For the hot passes of the solves (the smoother, the residual, the matrix
-/// product), and the harness's memory-rate reference. The CPU is asked once per process.
+/// the scalar operations in the scalar order. For the hot passes of the solves (the smoother,
+/// the residual, the matrix product), and the harness's memory-rate reference. The CPU is asked once per process.
 #[inline(always)]
 pub fn wide<R>(f: impl FnOnce() -> R) -> R {
     struct Op<F>(F);

@@ -587,8 +587,31 @@ mod tests {
             b.len = LANES;
             // Without the parts, the same force, torque and history bits.
             let mut lean = b.clone();
+            let mut avx2 = b.clone();
             eval(&mut lean, &p, &slots, 1.0e-5, update, false);
             eval(&mut b, &p, &slots, 1.0e-5, update, true);
+            // `eval` takes the widest level the CPU has (AVX-512 on some hosts): the AVX2
+            // level, the one a CPU without AVX-512 takes, gives the same bits as well.
+            #[cfg(target_arch = "x86_64")]
+            if let Some(v3) = pulp::x86::V3::try_new() {
+                let op = Eval {
+                    b: &mut avx2,
+                    p: &p,
+                    slots: &slots,
+                    dt: 1.0e-5,
+                    update,
+                    parts: true,
+                };
+                v3.vectorize(|| pulp::WithSimd::with_simd(op, v3));
+                let f = |a: &[[f64; LANES]]| -> Vec<u64> {
+                    a.iter().flatten().map(|v| v.to_bits()).collect()
+                };
+                assert_eq!(f(&avx2.force), f(&b.force), "AVX2 force");
+                assert_eq!(f(&avx2.s), f(&b.s), "AVX2 history");
+                assert_eq!(f(&avx2.cross), f(&b.cross), "AVX2 n × F_t");
+                assert_eq!(f(&avx2.parts.damping), f(&b.parts.damping));
+                assert_eq!(f(&avx2.parts.tangential), f(&b.parts.tangential));
+            }
             let bits = |a: &[[f64; LANES]]| -> Vec<u64> {
                 a.iter().flatten().map(|v| v.to_bits()).collect()
             };
