@@ -756,6 +756,12 @@ impl<const D: usize> WallNear<D> {
         );
     }
 
+    /// Whether particle `a` may touch any of the first [`Self::MAX_WALLS`] walls.
+    #[inline(always)]
+    pub fn any(&self, a: usize) -> bool {
+        self.mask[a] != 0
+    }
+
     /// Whether particle `a` may touch wall `w` (< [`Self::MAX_WALLS`]).
     #[inline(always)]
     pub fn may_touch(&self, a: usize, w: usize) -> bool {

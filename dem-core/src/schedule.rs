@@ -161,8 +161,24 @@ impl Plan {
     }
 
     /// The first pair at or after `k0` (and before `k1`) whose owner is `a` or later.
+    ///
+    /// Found by galloping from `k0` (probes at k0, k0 + 1, k0 + 3, k0 + 7, …, then halving the
+    /// last step): the walk asks for the end of the next block's pairs, a few hundred pairs on,
+    /// so every probe reads the pair list near where the walk reads it next. A bisection of
+    /// the whole rest of the range, as before, read ~18 far-apart places of the list per block,
+    /// each a cache miss (3 % of a 50k step at rest, `perf`). The same answer either way: the
+    /// first pair where `owner < a` is false.
     pub fn first_owned(owner: impl Fn(usize) -> usize, k0: usize, k1: usize, a: usize) -> usize {
-        k0 + partition_point(k1 - k0, |q| owner(k0 + q) < a)
+        let len = k1 - k0;
+        let pred = |q: usize| owner(k0 + q) < a;
+        // `pred` holds on [0, lo); the step doubles while it holds at the step's last index.
+        let (mut lo, mut step) = (0, 1);
+        while lo + step <= len && pred(lo + step - 1) {
+            lo += step;
+            step *= 2;
+        }
+        let hi = (lo + step).min(len);
+        k0 + lo + partition_point(hi - lo, |q| pred(lo + q))
     }
 }
 
@@ -402,6 +418,27 @@ mod tests {
             assert_eq!(plan.piece_start(6), pairs.len());
         }
         assert_eq!(Plan::first_owned(own, 0, pairs.len(), 3), 6);
+    }
+
+    #[test]
+    fn first_owned_is_the_first_pair_at_or_past_the_owner() {
+        // Cost: milliseconds. Reference: a linear scan, the definition. Owners in order with
+        // 0 to 5 pairs each (gaps included: particles that own none), every start, end and
+        // owner asked, so that the galloping's steps end before, at and past the answer.
+        let mut owners = Vec::new();
+        for a in 0..60usize {
+            owners.extend(std::iter::repeat_n(a, (a * 7 + a / 3) % 6));
+        }
+        let own = |k: usize| owners[k];
+        let n = owners.len();
+        for k0 in 0..n {
+            for k1 in k0..=n.min(k0 + 70) {
+                for a in 0..=61 {
+                    let want = (k0..k1).find(|&k| owners[k] >= a).unwrap_or(k1);
+                    assert_eq!(Plan::first_owned(own, k0, k1, a), want, "{k0}..{k1}, {a}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -54,6 +54,18 @@ use serde::{Deserialize, Serialize};
 /// Minimum number of items a rayon task handles (keeps the task overhead small).
 pub(crate) const MIN_LEN: usize = 512;
 
+/// Particles whose records the dense walk prefetches at most per group of pairs: it needs
+/// about a block's worth per block, which has some 9 groups at ~4.4 listed pairs per particle,
+/// so the fetches catch up early in the block.
+const PREFETCH: usize = 32;
+
+/// How far past the block's last pair's partner the dense walk prefetches, in particles: the
+/// next two blocks' first reads. On the 50k packing at rest, 1 thread, best of 6 alternated
+/// runs of 400 steps (p-steps/s): none 1.03e7, 128 1.24e7, 256 1.24e7, 512 1.29e7 (32 per
+/// group; 64 per group at 256: 1.20e7); 2 threads, best of 4: none 2.04e7, 256 2.34e7, 512
+/// 2.24e7. The differences between the distances are within the host's noise.
+const PREFETCH_AHEAD: usize = 256;
+
 /// Numerical and physical settings of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig<const D: usize> {
@@ -965,8 +977,10 @@ impl<const D: usize> Simulation<D> {
                         // The tests of wall.contact and Geometry::wall (not `wc.r < r`: a NaN goes
                         // on to the law, as there).
                         #[allow(clippy::neg_cmp_op_on_partial_ord)]
+                        // The position from `xr` (the same values as `x`), which the block's
+                        // pair tests have just read: `x[a]` had left the cache.
                         let wc = if wall.active {
-                            wall.contact(&x[a], r).filter(|wc| !(wc.r >= r))
+                            wall.contact(&xr[a].x(), r).filter(|wc| !(wc.r >= r))
                         } else {
                             None
                         };
@@ -1125,9 +1139,34 @@ impl<const D: usize> Simulation<D> {
                 let mut gd = touching::Group::<D>::default();
                 let mut wb = WallBatch::<D>::default();
                 let (mut e, mut k, mut c) = (a0, k0, 0);
+                // The prefetch of the partners' records (below): the next particle to fetch
+                // and the end of the range to fetch.
+                let (mut pf, mut hi) = (a0, a0);
                 while e < a1 {
                     let e2 = (e + BLOCK).min(a1);
                     let k2 = Plan::first_owned(owner, k, k1, e2);
+                    // A particle's records (its sums, position and radius, velocities and mass)
+                    // are first read in a step by the pair whose owner is the earliest of its
+                    // partners, and by then they have left the cache. That pair's owner lies
+                    // about a layer of cells before it (the pairs point forward, the arrays are
+                    // in cell order), so as the walk goes on its first reads advance with it:
+                    // the block's last pair's partner, plus a block. The records up to there
+                    // are fetched ahead, a few at each group of pairs, so that the walk does
+                    // not wait for each in turn. A hint: no bit changes.
+                    if k2 > k {
+                        hi = hi.max((partner(pi, pj, k2 - 1) + PREFETCH_AHEAD).min(a1));
+                    }
+                    // And the wall histories of the block's particles that may touch a wall,
+                    // which `walls_block` reads after the block's pairs.
+                    if !walls.is_empty() {
+                        for a in e..e2 {
+                            if near.any(a) || walls.len() > WallNear::<D>::MAX_WALLS {
+                                let q = a - a0;
+                                simd.prefetch(&po.wh[q * stride]);
+                                simd.prefetch(&po.wh[(q + 1) * stride - 1]);
+                            }
+                        }
+                    }
                     // The block's pairs 64 at a time: the contact test of each, as one bit of
                     // `hits` (the cross pairs, computed in phase 1, as bits of `cross`), and,
                     // in list order, the pairs in contact into the batch's lanes and the cross
@@ -1142,6 +1181,18 @@ impl<const D: usize> Simulation<D> {
                     while g0 < k2 {
                         let g1 = (g0 + touching::GROUP).min(k2);
                         let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
+                        let to = (pf + PREFETCH).min(hi);
+                        for a in pf..to {
+                            let q = a - a0;
+                            simd.prefetch(&po.sums[q]);
+                            simd.prefetch(&xr[a]);
+                            simd.prefetch(&po.v[q]);
+                            simd.prefetch(&po.omega[q]);
+                            if a % 8 == 0 {
+                                simd.prefetch(&mass[a]);
+                            }
+                        }
+                        pf = pf.max(to);
                         // Only a group past kc can hold cross pairs (phase 1 computed them).
                         let mut cross = 0u64;
                         if g1 > kc {

@@ -126,6 +126,21 @@ impl Simd {
         }
     }
 
+    /// Asks the CPU to bring the cache line holding `x` into its caches (`prefetcht0`): a hint,
+    /// which reads no value, writes none and cannot fault, so it changes no bit; nothing where
+    /// the CPU lacks the token.
+    #[inline(always)]
+    pub(crate) fn prefetch<T>(self, x: &T) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(v3) = self.0 {
+            const T0: i32 = core::arch::x86_64::_MM_HINT_T0;
+            v3.sse
+                ._mm_prefetch::<T0>(std::ptr::from_ref(x).cast::<i8>());
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = x;
+    }
+
     /// The scalar paths only (for the tests of the vector paths).
     #[cfg(test)]
     pub(crate) fn scalar() -> Self {
