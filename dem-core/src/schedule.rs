@@ -162,23 +162,29 @@ impl Plan {
 
     /// The first pair at or after `k0` (and before `k1`) whose owner is `a` or later.
     ///
-    /// Found by galloping from `k0` (probes at k0, k0 + 1, k0 + 3, k0 + 7, …, then halving the
-    /// last step): the walk asks for the end of the next block's pairs, a few hundred pairs on,
-    /// so every probe reads the pair list near where the walk reads it next. A bisection of
-    /// the whole rest of the range, as before, read ~18 far-apart places of the list per block,
-    /// each a cache miss (3 % of a 50k step at rest, `perf`). The same answer either way: the
-    /// first pair where `owner < a` is false.
+    /// Found by stepping from `k0` 64 pairs at a time (the last pair of each step tested), then
+    /// bisecting the last step; past 32 steps the rest is bisected. The walk asks for the end of
+    /// the next block's pairs, a few hundred pairs on, so the probes read the pair list a cache
+    /// line or so apart, in order, just ahead of where the walk reads it next, and they do not
+    /// wait for one another (each step's test is predicted true). A bisection of the whole
+    /// rest of the range, as before, read ~18 far-apart places per block, each a cache miss
+    /// (3 % of a 50k step at rest, `perf`); a gallop from `k0`, doubling its step, still
+    /// overshot the block by up to twice its pairs (2.8 % at 2 threads). The same answer in
+    /// every case: the first pair where `owner < a` is false.
     pub fn first_owned(owner: impl Fn(usize) -> usize, k0: usize, k1: usize, a: usize) -> usize {
+        const STEP: usize = 64;
         let len = k1 - k0;
         let pred = |q: usize| owner(k0 + q) < a;
-        // `pred` holds on [0, lo); the step doubles while it holds at the step's last index.
-        let (mut lo, mut step) = (0, 1);
-        while lo + step <= len && pred(lo + step - 1) {
-            lo += step;
-            step *= 2;
+        // `pred` holds on [0, lo).
+        let mut lo = 0;
+        for _ in 0..32 {
+            if lo + STEP > len || !pred(lo + STEP - 1) {
+                let hi = (lo + STEP).min(len);
+                return k0 + lo + partition_point(hi - lo, |q| pred(lo + q));
+            }
+            lo += STEP;
         }
-        let hi = (lo + step).min(len);
-        k0 + lo + partition_point(hi - lo, |q| pred(lo + q))
+        k0 + lo + partition_point(len - lo, |q| pred(lo + q))
     }
 }
 
@@ -422,19 +428,21 @@ mod tests {
 
     #[test]
     fn first_owned_is_the_first_pair_at_or_past_the_owner() {
-        // Cost: milliseconds. Reference: a linear scan, the definition. Owners in order with
-        // 0 to 5 pairs each (gaps included: particles that own none), every start, end and
-        // owner asked, so that the galloping's steps end before, at and past the answer.
+        // Cost: tens of milliseconds. Reference: the standard library's partition point of the
+        // sorted owners, clamped to the range asked. Owners in order with 0 to 5 pairs each
+        // (gaps included: particles that own none), ~3000 pairs, so that the 64-pair steps end
+        // before, at and past the answer and ranges longer than 32 steps take the bisection.
         let mut owners = Vec::new();
-        for a in 0..60usize {
+        for a in 0..1200usize {
             owners.extend(std::iter::repeat_n(a, (a * 7 + a / 3) % 6));
         }
         let own = |k: usize| owners[k];
         let n = owners.len();
-        for k0 in 0..n {
-            for k1 in k0..=n.min(k0 + 70) {
-                for a in 0..=61 {
-                    let want = (k0..k1).find(|&k| owners[k] >= a).unwrap_or(k1);
+        assert!(n > 32 * 64);
+        for k0 in (0..n).step_by(7) {
+            for k1 in (k0..=n.min(k0 + 200)).step_by(3).chain([n]) {
+                for a in (0..=1201).step_by(3) {
+                    let want = owners.partition_point(|&o| o < a).clamp(k0, k1);
                     assert_eq!(Plan::first_owned(own, k0, k1, a), want, "{k0}..{k1}, {a}");
                 }
             }
