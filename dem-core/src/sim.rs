@@ -59,12 +59,19 @@ pub(crate) const MIN_LEN: usize = 512;
 /// so the fetches catch up early in the block.
 const PREFETCH: usize = 32;
 
-/// How far past the block's last pair's partner the dense walk prefetches, in particles: the
-/// next two blocks' first reads. On the 50k packing at rest, 1 thread, best of 6 alternated
+/// How far past a group's last pair's partner the dense walk prefetches, in particles: about
+/// the next two blocks' first reads. On the 50k packing at rest, 1 thread, best of 6 alternated
 /// runs of 400 steps (p-steps/s): none 1.03e7, 128 1.24e7, 256 1.24e7, 512 1.29e7 (32 per
 /// group; 64 per group at 256: 1.20e7); 2 threads, best of 4: none 2.04e7, 256 2.34e7, 512
 /// 2.24e7. The differences between the distances are within the host's noise.
 const PREFETCH_AHEAD: usize = 256;
+
+/// How far ahead of the group it walks the dense walk prefetches the pair list (`pi`, `pj`,
+/// the histories and their flags), in pairs. On the 50k packing at rest, mean (best) of 6
+/// alternated runs of 400 steps, p-steps/s, 1 thread: none 1.17e7 (1.31e7), 128 1.23e7
+/// (1.39e7), 256 1.21e7 (1.42e7), 512 1.26e7 (1.43e7); 2 threads, 5 runs: none 2.06e7
+/// (2.34e7), 512 2.21e7 (2.39e7), 1024 2.19e7 (2.45e7).
+const PREFETCH_PAIRS: usize = 512;
 
 /// Numerical and physical settings of a run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -1144,18 +1151,6 @@ impl<const D: usize> Simulation<D> {
                 let (mut pf, mut hi) = (a0, a0);
                 while e < a1 {
                     let e2 = (e + BLOCK).min(a1);
-                    let k2 = Plan::first_owned(owner, k, k1, e2);
-                    // A particle's records (its sums, position and radius, velocities and mass)
-                    // are first read in a step by the pair whose owner is the earliest of its
-                    // partners, and by then they have left the cache. That pair's owner lies
-                    // about a layer of cells before it (the pairs point forward, the arrays are
-                    // in cell order), so as the walk goes on its first reads advance with it:
-                    // the block's last pair's partner, plus a block. The records up to there
-                    // are fetched ahead, a few at each group of pairs, so that the walk does
-                    // not wait for each in turn. A hint: no bit changes.
-                    if k2 > k {
-                        hi = hi.max((partner(pi, pj, k2 - 1) + PREFETCH_AHEAD).min(a1));
-                    }
                     // And the wall histories of the block's particles that may touch a wall,
                     // which `walls_block` reads after the block's pairs.
                     if !walls.is_empty() {
@@ -1177,10 +1172,34 @@ impl<const D: usize> Simulation<D> {
                     // at once), so it is flushed at 61 lanes or more: where a batch ends does
                     // not change any bit (each lane's law reads only its own inputs, and the sums
                     // take the lanes in order across batches).
+                    // The block's pairs end where the owner reaches e2; that end is found
+                    // group by group, within the group's own 64 pairs (the last one tested,
+                    // and `first_owned` over them where the block ends inside), not by a
+                    // search ahead of the walk: every probe of the list past the pairs the walk
+                    // was reading missed the cache (3.7 % of a 50k step at rest, 64-pair steps
+                    // from the block's start). The same groups either way.
                     let mut g0 = k;
-                    while g0 < k2 {
-                        let g1 = (g0 + touching::GROUP).min(k2);
+                    loop {
+                        let end = (g0 + touching::GROUP).min(k1);
+                        let g1 = if end > g0 && owner(end - 1) < e2 {
+                            end
+                        } else {
+                            Plan::first_owned(owner, g0, end, e2)
+                        };
+                        if g1 == g0 {
+                            break;
+                        }
                         let (gi, gj) = (&pi[g0..g1], &pj[g0..g1]);
+                        // A particle's records (its sums, position and radius, velocities and
+                        // mass) are first read in a step by the pair whose owner is the
+                        // earliest of its partners, and by then they have left the cache. That
+                        // pair's owner lies about a layer of cells before it (the pairs point
+                        // forward, the arrays are in cell order), so as the walk goes on its
+                        // first reads advance with it: the group's last pair's partner, plus
+                        // two blocks. The records up to there are fetched ahead, a few at each
+                        // group, so that the walk does not wait for each in turn. A hint: no
+                        // bit changes.
+                        hi = hi.max((partner(pi, pj, g1 - 1) + PREFETCH_AHEAD).min(a1));
                         let to = (pf + PREFETCH).min(hi);
                         for a in pf..to {
                             let q = a - a0;
@@ -1193,6 +1212,20 @@ impl<const D: usize> Simulation<D> {
                             }
                         }
                         pf = pf.max(to);
+                        // And the pair list's streams (pairs, histories, flags) a few groups
+                        // ahead: the CPU's own prefetch did not keep up with them.
+                        if g0 + PREFETCH_PAIRS + touching::GROUP <= k1 {
+                            let ahead = g0 + PREFETCH_PAIRS;
+                            let q = ahead - k0;
+                            for b in (0..touching::GROUP).step_by(2) {
+                                simd.prefetch(&hist[q + b]);
+                            }
+                            for b in (0..touching::GROUP).step_by(16) {
+                                simd.prefetch(&pi[ahead + b]);
+                                simd.prefetch(&pj[ahead + b]);
+                            }
+                            simd.prefetch(&touch[q]);
+                        }
                         // Only a group past kc can hold cross pairs (phase 1 computed them).
                         let mut cross = 0u64;
                         if g1 > kc {
@@ -1263,7 +1296,7 @@ impl<const D: usize> Simulation<D> {
                         g0 = g1;
                     }
                     flush(&mut bt, hist, &mut po);
-                    k = k2;
+                    k = g0;
                     walls_block(&mut po, &mut wb, a0, e - a0, e2 - a0);
                     for a in e..e2 {
                         let q = a - a0;
