@@ -163,10 +163,11 @@ impl Plan {
     /// The first pair at or after `k0` (and before `k1`) whose owner is `a` or later.
     ///
     /// Found by stepping from `k0` 64 pairs at a time (the last pair of each step tested), then
-    /// bisecting the last step; past 32 steps the rest is bisected. The walk asks for the end of
-    /// the next block's pairs, a few hundred pairs on, so the probes read the pair list a cache
-    /// line or so apart, in order, just ahead of where the walk reads it next, and they do not
-    /// wait for one another (each step's test is predicted true). A bisection of the whole
+    /// bisecting the last step; past 32 steps the rest is bisected. The sparse walk asks for
+    /// the end of the next block's pairs, a few hundred pairs on, so the probes read the pair
+    /// list a cache line or so apart, in order, just ahead of where the walk reads it next, and
+    /// they do not wait for one another (each step's test is predicted true); the dense walk
+    /// asks within the group of 64 pairs it is about to read. A bisection of the whole
     /// rest of the range, as before, read ~18 far-apart places per block, each a cache miss
     /// (3 % of a 50k step at rest, `perf`); a gallop from `k0`, doubling its step, still
     /// overshot the block by up to twice its pairs (2.8 % at 2 threads). The same answer in
