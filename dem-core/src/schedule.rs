@@ -163,15 +163,14 @@ impl Plan {
     /// The first pair at or after `k0` (and before `k1`) whose owner is `a` or later.
     ///
     /// Found by stepping from `k0` 64 pairs at a time (the last pair of each step tested), then
-    /// bisecting the last step; past 32 steps the rest is bisected. The sparse walk asks for
-    /// the end of the next block's pairs, a few hundred pairs on, so the probes read the pair
-    /// list a cache line or so apart, in order, just ahead of where the walk reads it next, and
-    /// they do not wait for one another (each step's test is predicted true); the dense walk
-    /// asks within the group of 64 pairs it is about to read. A bisection of the whole
-    /// rest of the range, as before, read ~18 far-apart places per block, each a cache miss
-    /// (3 % of a 50k step at rest, `perf`); a gallop from `k0`, doubling its step, still
-    /// overshot the block by up to twice its pairs (2.8 % at 2 threads). The same answer in
-    /// every case: the first pair where `owner < a` is false.
+    /// bisecting the last step; past 32 steps the rest is bisected. The dense walk asks within
+    /// the group of 64 pairs it is about to read (one test, then at most a bisection of the
+    /// group); the sparse walk asks for the end of the next block's pairs, a few hundred on,
+    /// whose probes read `pi` and `pj` four cache lines apart, in order (not measured there).
+    /// A bisection of the whole rest of the range read ~18 far-apart places of the list per
+    /// block, each a cache miss: 3 % of the samples of a 50k step at rest in the dense walk
+    /// (`perf record -e cpu-clock`, 1 thread). The same answer in every case: the first pair
+    /// where `owner < a` is false.
     pub fn first_owned(owner: impl Fn(usize) -> usize, k0: usize, k1: usize, a: usize) -> usize {
         const STEP: usize = 64;
         let len = k1 - k0;
@@ -429,7 +428,7 @@ mod tests {
 
     #[test]
     fn first_owned_is_the_first_pair_at_or_past_the_owner() {
-        // Cost: tens of milliseconds. Reference: the standard library's partition point of the
+        // Cost: about 0.25 s. Reference: the standard library's partition point of the
         // sorted owners, clamped to the range asked. Owners in order with 0 to 5 pairs each
         // (gaps included: particles that own none), ~3000 pairs, so that the 64-pair steps end
         // before, at and past the answer and ranges longer than 32 steps take the bisection.

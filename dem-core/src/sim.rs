@@ -55,22 +55,26 @@ use serde::{Deserialize, Serialize};
 pub(crate) const MIN_LEN: usize = 512;
 
 /// Particles whose records the dense walk prefetches at most per group of pairs: it needs
-/// about a block's worth per block, which has some 9 groups at ~4.4 listed pairs per particle,
-/// so the fetches catch up early in the block.
+/// about a block's worth per block, which has some 9 groups on the 50k packing at rest (4.38
+/// listed pairs per particle, `reports/bench.md`), so the fetches catch up early in the block.
 const PREFETCH: usize = 32;
 
 /// How far past a group's last pair's partner the dense walk prefetches, in particles: about
-/// the next two blocks' first reads. On the 50k packing at rest, 1 thread, best of 6 alternated
-/// runs of 400 steps (p-steps/s): none 1.03e7, 128 1.24e7, 256 1.24e7, 512 1.29e7 (32 per
-/// group; 64 per group at 256: 1.20e7); 2 threads, best of 4: none 2.04e7, 256 2.34e7, 512
-/// 2.24e7. The differences between the distances are within the host's noise.
+/// the next two blocks' first reads. Measured with the distance counted from the block's last
+/// pair (5ff72da; a group's last pair lies at most a block before it), on this project's
+/// 2-core Zen 5 bench host, `harness bench --workload a-rest-50k --steps 400 --threads T
+/// --budget off --rounds 1` alternated, p-steps/s: 1 thread, best of 6: none 1.03e7, 128
+/// 1.24e7, 256 1.24e7, 512 1.29e7 (32 per group; 64 per group at 256: 1.20e7); 2 threads,
+/// best of 4: none 2.04e7, 256 2.34e7, 512 2.24e7. The differences between the distances are
+/// within the host's noise; not measured again with the group's anchor.
 const PREFETCH_AHEAD: usize = 256;
 
 /// How far ahead of the group it walks the dense walk prefetches the pair list (`pi`, `pj`,
-/// the histories and their flags), in pairs. On the 50k packing at rest, mean (best) of 6
-/// alternated runs of 400 steps, p-steps/s, 1 thread: none 1.17e7 (1.31e7), 128 1.23e7
-/// (1.39e7), 256 1.21e7 (1.42e7), 512 1.26e7 (1.43e7); 2 threads, 5 runs: none 2.06e7
-/// (2.34e7), 512 2.21e7 (2.39e7), 1024 2.19e7 (2.45e7).
+/// the histories and their flags), in pairs. Measured as [`PREFETCH_AHEAD`] (the same
+/// command and host, the group's anchor), mean (best) of 6 alternated runs, p-steps/s, 1
+/// thread: none 1.17e7 (1.31e7), 128 1.23e7 (1.39e7), 256 1.21e7 (1.42e7), 512 1.26e7
+/// (1.43e7); 2 threads, 5 runs: none 2.06e7 (2.34e7), 512 2.21e7 (2.39e7), 1024 2.19e7
+/// (2.45e7).
 const PREFETCH_PAIRS: usize = 512;
 
 /// Numerical and physical settings of a run.
@@ -984,8 +988,9 @@ impl<const D: usize> Simulation<D> {
                         // The tests of wall.contact and Geometry::wall (not `wc.r < r`: a NaN goes
                         // on to the law, as there).
                         #[allow(clippy::neg_cmp_op_on_partial_ord)]
-                        // The position from `xr` (the same values as `x`), which the block's
-                        // pair tests have just read: `x[a]` had left the cache.
+                        // The position from `xr` (the same values as `x`, filled at the start
+                        // of every dense pass, the only form that calls `walls_block`), which
+                        // the block's pair tests have just read: `x[a]` had left the cache.
                         let wc = if wall.active {
                             wall.contact(&xr[a].x(), r).filter(|wc| !(wc.r >= r))
                         } else {
@@ -1155,7 +1160,7 @@ impl<const D: usize> Simulation<D> {
                     // which `walls_block` reads after the block's pairs.
                     if !walls.is_empty() {
                         for a in e..e2 {
-                            if near.any(a) || walls.len() > WallNear::<D>::MAX_WALLS {
+                            if walls.len() > WallNear::<D>::MAX_WALLS || near.any(a) {
                                 let q = a - a0;
                                 simd.prefetch(&po.wh[q * stride]);
                                 simd.prefetch(&po.wh[(q + 1) * stride - 1]);
@@ -1176,8 +1181,9 @@ impl<const D: usize> Simulation<D> {
                     // group by group, within the group's own 64 pairs (the last one tested,
                     // and `first_owned` over them where the block ends inside), not by a
                     // search ahead of the walk: every probe of the list past the pairs the walk
-                    // was reading missed the cache (3.7 % of a 50k step at rest, 64-pair steps
-                    // from the block's start). The same groups either way.
+                    // was reading missed the cache (`first_owned` stepping 64 pairs from the
+                    // block's start took 3.7 % of the samples, `perf record -e cpu-clock`,
+                    // a-rest-50k, 1 thread). The same groups either way.
                     let mut g0 = k;
                     loop {
                         let end = (g0 + touching::GROUP).min(k1);

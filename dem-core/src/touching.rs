@@ -42,9 +42,10 @@ use rayon::prelude::*;
 
 /// A particle's position and radius in one 32-byte record: `v[..D]` = x, `v[D]` = R, the rest
 /// +0 (in 2D, 24 bytes of data padded to 32). The dense walk's contact tests read both for
-/// each listed pair, and a partner then costs one cache line and one bounds check instead of
-/// two of each (`x` and `radius` are separate arrays, [`crate::Particles`]); the vector test
-/// loads a record as one 256-bit value. Against the two arrays, the same bits and 1,099 → 996
+/// each listed pair (and its wall tests the position, still in the cache from them), and a
+/// partner then costs one cache line and one bounds check instead of two of each (`x` and
+/// `radius` are separate arrays, [`crate::Particles`]); the vector test loads a record as
+/// one 256-bit value. Against the two arrays, the same bits and 1,099 → 996
 /// instructions per particle-step on the 15k packing at rest, 1,066 → 963 collapsing (its tube
 /// removed), 1 thread, no budget (cachegrind, a throwaway probe).
 #[derive(Clone, Copy, Debug, Default)]
