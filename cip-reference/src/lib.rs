@@ -73,7 +73,8 @@ pub use solver::{Cip, PhaseSeconds, PhiState, Rect, StepInfo};
 /// inlined into it vectorise eight or four f64 wide instead of two. The same bits on every
 /// CPU: Rust never contracts a * b + c into a fused multiply-add by itself, and each lane does
 /// the scalar operations in the scalar order. For the hot passes of the solves (the smoother,
-/// the residual, the matrix product), and the harness's memory-rate reference. The CPU is asked once per process.
+/// the residual, the matrix product), and the harness's memory-rate reference. The CPU is
+/// asked once per process.
 #[inline(always)]
 pub fn wide<R>(f: impl FnOnce() -> R) -> R {
     struct Op<F>(F);

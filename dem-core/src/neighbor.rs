@@ -756,7 +756,8 @@ impl<const D: usize> WallNear<D> {
         );
     }
 
-    /// Whether particle `a` may touch any of the first [`Self::MAX_WALLS`] walls.
+    /// Whether particle `a` may touch a wall (always, with more than [`Self::MAX_WALLS`] walls
+    /// or before the first list build: every mask byte is then all ones).
     #[inline(always)]
     pub fn any(&self, a: usize) -> bool {
         self.mask[a] != 0

@@ -987,10 +987,10 @@ impl<const D: usize> Simulation<D> {
                         }
                         // The tests of wall.contact and Geometry::wall (not `wc.r < r`: a NaN goes
                         // on to the law, as there).
-                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
                         // The position from `xr` (the same values as `x`, filled at the start
                         // of every dense pass, the only form that calls `walls_block`), which
                         // the block's pair tests have just read: `x[a]` had left the cache.
+                        #[allow(clippy::neg_cmp_op_on_partial_ord)]
                         let wc = if wall.active {
                             wall.contact(&xr[a].x(), r).filter(|wc| !(wc.r >= r))
                         } else {
@@ -1156,11 +1156,12 @@ impl<const D: usize> Simulation<D> {
                 let (mut pf, mut hi) = (a0, a0);
                 while e < a1 {
                     let e2 = (e + BLOCK).min(a1);
-                    // And the wall histories of the block's particles that may touch a wall,
-                    // which `walls_block` reads after the block's pairs.
+                    // The wall histories of the block's particles that may touch a wall
+                    // (with more walls than the mask holds, every particle may), which
+                    // `walls_block` reads after the block's pairs.
                     if !walls.is_empty() {
                         for a in e..e2 {
-                            if walls.len() > WallNear::<D>::MAX_WALLS || near.any(a) {
+                            if near.any(a) {
                                 let q = a - a0;
                                 simd.prefetch(&po.wh[q * stride]);
                                 simd.prefetch(&po.wh[(q + 1) * stride - 1]);
@@ -1213,9 +1214,7 @@ impl<const D: usize> Simulation<D> {
                             simd.prefetch(&xr[a]);
                             simd.prefetch(&po.v[q]);
                             simd.prefetch(&po.omega[q]);
-                            if a % 8 == 0 {
-                                simd.prefetch(&mass[a]);
-                            }
+                            simd.prefetch(&mass[a]);
                         }
                         pf = pf.max(to);
                         // And the pair list's streams (pairs, histories, flags) a few groups
@@ -1223,6 +1222,7 @@ impl<const D: usize> Simulation<D> {
                         if g0 + PREFETCH_PAIRS + touching::GROUP <= k1 {
                             let ahead = g0 + PREFETCH_PAIRS;
                             let q = ahead - k0;
+                            // Every other history: 48 bytes apart, so every line of the run.
                             for b in (0..touching::GROUP).step_by(2) {
                                 simd.prefetch(&hist[q + b]);
                             }

@@ -590,6 +590,9 @@ mod tests {
             let mut avx2 = b.clone();
             eval(&mut lean, &p, &slots, 1.0e-5, update, false);
             eval(&mut b, &p, &slots, 1.0e-5, update, true);
+            let bits = |a: &[[f64; LANES]]| -> Vec<u64> {
+                a.iter().flatten().map(|v| v.to_bits()).collect()
+            };
             // `eval` takes the widest level the CPU has (AVX-512 on some hosts): the AVX2
             // level, the one a CPU without AVX-512 takes, gives the same bits as well.
             #[cfg(target_arch = "x86_64")]
@@ -603,18 +606,12 @@ mod tests {
                     parts: true,
                 };
                 v3.vectorize(|| pulp::WithSimd::with_simd(op, v3));
-                let f = |a: &[[f64; LANES]]| -> Vec<u64> {
-                    a.iter().flatten().map(|v| v.to_bits()).collect()
-                };
-                assert_eq!(f(&avx2.force), f(&b.force), "AVX2 force");
-                assert_eq!(f(&avx2.s), f(&b.s), "AVX2 history");
-                assert_eq!(f(&avx2.cross), f(&b.cross), "AVX2 n × F_t");
-                assert_eq!(f(&avx2.parts.damping), f(&b.parts.damping));
-                assert_eq!(f(&avx2.parts.tangential), f(&b.parts.tangential));
+                assert_eq!(bits(&avx2.force), bits(&b.force), "AVX2 force");
+                assert_eq!(bits(&avx2.s), bits(&b.s), "AVX2 history");
+                assert_eq!(bits(&avx2.cross), bits(&b.cross), "AVX2 n × F_t");
+                assert_eq!(bits(&avx2.parts.damping), bits(&b.parts.damping));
+                assert_eq!(bits(&avx2.parts.tangential), bits(&b.parts.tangential));
             }
-            let bits = |a: &[[f64; LANES]]| -> Vec<u64> {
-                a.iter().flatten().map(|v| v.to_bits()).collect()
-            };
             assert_eq!(bits(&lean.force), bits(&b.force));
             assert_eq!(bits(&lean.s), bits(&b.s));
             assert_eq!(bits(&lean.cross), bits(&b.cross));
