@@ -17,6 +17,12 @@
 //! 6. final integrate: v += ½Δt F/m, ω += ½Δt T/I
 //! 7. every `check_every` steps: non-finite check
 //!
+//! Within one [`Simulation::run`], step 6 of a particle goes straight on with step 1 of the
+//! next step for it (the same operations on the same values, so the same bits: a run of n
+//! steps equals n runs of one), except at the run's last step and at a check's, so that the
+//! state between runs and at a check is that of the step's end. That saves a pass over the
+//! particles' arrays, which by then have left the cache.
+//!
 //! The step is `run_impl::<C, R, Dm, N, GRAVITY, DRAG>`: cohesion, rolling, damping models and
 //! the normal law (Hertz or Hooke) as types ([`crate::contact::Slots`]), gravity and drag as
 //! const flags. [`Simulation::run`] picks the instance once per call through nested generic
@@ -196,8 +202,9 @@ struct Scratch<const D: usize> {
     /// Per piece of the cross phase (two per range, `schedule::for_halves`): the results of
     /// its cross pairs in contact, in list order.
     spills: Vec<Vec<Spill<D>>>,
-    /// Per task: the seconds its walk took (0 with one task: not timed).
-    task_out: Vec<f64>,
+    /// Per task: the seconds its walk took and whether a particle moved beyond the
+    /// neighbour check's limit in its kicks.
+    task_out: Vec<TaskOut>,
     /// Where the ranges are cut, moved towards equal task times.
     balance: Balance,
     /// Which form the force pass takes.
@@ -522,7 +529,7 @@ impl<const D: usize> Simulation<D> {
         slots: Slots<C, R, Dm, N>,
     ) {
         self.rebuild(false);
-        self.compute_forces::<C, R, Dm, N, G, DR>(slots, false);
+        self.compute_forces::<C, R, Dm, N, G, DR>(slots, false, false);
         self.forces_ready = true;
         if self.initial_energy.is_none() {
             let e = self.energy();
@@ -546,8 +553,15 @@ impl<const D: usize> Simulation<D> {
             self.setup_impl::<C, R, Dm, N, G, DR>(slots);
         }
         let dt = self.config.dt;
-        for _ in 0..n {
-            let moved = self.initial_integrate();
+        // Whether the last force pass took this step's first half too ([`KickIn::drift`]),
+        // and then whether a particle moved beyond the neighbour check's limit in it.
+        let (mut drifted, mut moved_in_pass) = (false, false);
+        for s in 0..n {
+            let moved = if drifted {
+                moved_in_pass || self.neighbors.moved_limit(self.particles.len()).is_none()
+            } else {
+                self.initial_integrate()
+            };
             let t_old = self.time;
             self.step += 1;
             self.time += dt;
@@ -565,9 +579,16 @@ impl<const D: usize> Simulation<D> {
                 self.rebuild(sort);
             }
             self.neighbors.search_seconds += search.elapsed().as_secs_f64();
-            // The force pass ends with velocity Verlet's second half kick, particle by particle.
-            self.compute_forces::<C, R, Dm, N, G, DR>(slots, true);
-            if self.config.check_every > 0 && self.step.is_multiple_of(self.config.check_every) {
+            // The force pass ends with velocity Verlet's second half kick, particle by
+            // particle, and goes on with the next step's first half unless this is the run's
+            // last step or a check's (which reads the state at the step's end): a pass of its
+            // own over the particles' arrays took 8–10 % of a step (a-rest-50k, the paper
+            // column), their data out of cache by then.
+            let check =
+                self.config.check_every > 0 && self.step.is_multiple_of(self.config.check_every);
+            drifted = s + 1 < n && !check;
+            moved_in_pass = self.compute_forces::<C, R, Dm, N, G, DR>(slots, true, drifted);
+            if check {
                 self.check()?;
             }
         }
@@ -651,7 +672,9 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// Force and torque on every particle; `update` = a real step (history and work updated,
-    /// and the velocities advanced by velocity Verlet's second half kick).
+    /// and the velocities advanced by velocity Verlet's second half kick); with `drift` too,
+    /// each particle then goes on with the next step's first half ([`KickIn::drift`]), and
+    /// the pass returns whether one moved beyond the neighbour check's limit (false without).
     ///
     /// Each pair once (its force on i, n × F_t, and with a rolling model its torque), added to
     /// both of its particles in list order, so that a particle's contacts are summed in the
@@ -674,9 +697,12 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         slots: Slots<C, R, Dm, N>,
         update: bool,
-    ) {
+        drift: bool,
+    ) -> bool {
+        let drift = drift && update;
         let np = self.neighbors.pi.len();
         let n = self.particles.len();
+        let limit = self.neighbors.moved_limit(n);
         let dt = self.config.dt;
         let cp = self.config.contact;
         let stride = self.walls.len().max(1);
@@ -740,7 +766,7 @@ impl<const D: usize> Simulation<D> {
         let tasks = plan.tasks();
         // Two pieces of the cross phase per range (`schedule::for_halves`).
         s.spills.resize_with(2 * tasks, Vec::new);
-        s.task_out.resize(tasks, 0.0);
+        s.task_out.resize(tasks, TaskOut::default());
         // Each task's walk is timed for the balance when there are several.
         let timed = tasks > 1;
         let Particles {
@@ -753,11 +779,11 @@ impl<const D: usize> Simulation<D> {
             mass,
             ..
         } = &mut self.particles;
-        let (x, radius, mass) = (&*x, &*radius, &*mass);
+        let (radius, mass) = (&*radius, &*mass);
         if sparse {
             s.sums.clear();
         } else {
-            Xr::fill(&mut s.xr, x, radius);
+            Xr::fill(&mut s.xr, &x[..], radius);
             s.sums.resize(n, Sum::ZERO);
         }
         let xr = &s.xr[..];
@@ -787,8 +813,8 @@ impl<const D: usize> Simulation<D> {
             let (vi, vj) = (i - vo.at, j - vo.at);
             let omega = vo.omega;
             match Geometry::pair(
-                &x[i], &x[j], &vo.v[vi], &vo.v[vj], &omega[vi], &omega[vj], ri, rj, mass[i],
-                mass[j],
+                &vo.x[vi], &vo.x[vj], &vo.v[vi], &vo.v[vj], &omega[vi], &omega[vj], ri, rj,
+                mass[i], mass[j],
             ) {
                 None => {
                     reset_history(h);
@@ -838,6 +864,7 @@ impl<const D: usize> Simulation<D> {
         // advanced its own yet); each range's in two pieces of equal count, piece 2t + h
         // keeping the results of half h of range t's.
         let all = Vel {
+            x: &x[..],
             v: &v[..],
             omega: &omega[..],
             at: 0,
@@ -912,7 +939,6 @@ impl<const D: usize> Simulation<D> {
             walls,
             dt,
             cp,
-            x,
             radius,
             mass,
             update,
@@ -978,8 +1004,8 @@ impl<const D: usize> Simulation<D> {
                             // (For finite positions: a NaN one is reported by the check.)
                             debug_assert!(
                                 !wall.active
-                                    || x[a].iter().any(|c| !c.is_finite())
-                                    || wall.contact(&x[a], r).is_none(),
+                                    || po.x[q].iter().any(|c| !c.is_finite())
+                                    || wall.contact(&po.x[q], r).is_none(),
                                 "WallNear: particle {a} touches wall {w} but is not its candidate"
                             );
                             debug_assert!(!holds_bits(&po.wh[q * stride + w]));
@@ -1034,6 +1060,13 @@ impl<const D: usize> Simulation<D> {
             dt,
             update,
             budget,
+            drift,
+            limit,
+            x_build: if drift && limit.is_some() {
+                &nl.x_build
+            } else {
+                &[]
+            },
         };
         let kick = |a: usize, out: &mut PartsMut<'_, D>, q: usize, cs: &ContactSum<D>| {
             kick::<D, R, G, DR>(&kicks, a, out, q, cs)
@@ -1049,7 +1082,7 @@ impl<const D: usize> Simulation<D> {
             } else {
                 &mut []
             };
-            let va = (&out.v[q], &out.omega[q]);
+            let va = (&out.x[q], &out.v[q], &out.omega[q]);
             wall_sum(&walls_in, &slots, a, va, &mut cs, wh, whr);
             cs
         };
@@ -1078,11 +1111,12 @@ impl<const D: usize> Simulation<D> {
         // the block owns (the scalar kernel), then the block's particles, whose contacts are
         // then all added.
         let walk_sparse =
-            |task: usize, mut pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
+            |task: usize, mut pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut TaskOut| {
                 let clock = timed.then(std::time::Instant::now);
                 let Range { a0, a1, k0, k1, kc } = plan.range(task);
                 let mine = (&spills[2 * task][..], &spills[2 * task + 1][..]);
                 start(task, &mut po);
+                let mut moved = false;
                 let (mut e, mut k, mut c) = (a0, k0, 0);
                 while e < a1 {
                     let e2 = (e + BLOCK).min(a1);
@@ -1099,11 +1133,14 @@ impl<const D: usize> Simulation<D> {
                     k = k2;
                     for a in e..e2 {
                         let cs = sums(a, &mut po, a - a0);
-                        kick(a, &mut po, a - a0, &cs);
+                        moved |= kick(a, &mut po, a - a0, &cs);
                     }
                     e = e2;
                 }
-                *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
+                *out = TaskOut {
+                    secs: clock.map_or(0.0, |c| c.elapsed().as_secs_f64()),
+                    moved,
+                };
             };
         // The dense form (no rolling model): the same walk with the batched kernel; a cross pair
         // first flushes the batch, so that the sums keep the list order; the block's walls go
@@ -1111,7 +1148,7 @@ impl<const D: usize> Simulation<D> {
         // written out in both walks: a shared helper taking the block's body as a closure gave
         // the same bits but 8 % more instructions per particle-step (callgrind, 15k packing).
         let walk_dense =
-            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut f64| {
+            |task: usize, pm: PairsMut<'_, D>, mut po: PartsMut<'_, D>, out: &mut TaskOut| {
                 let clock = timed.then(std::time::Instant::now);
                 let Range { a0, a1, k0, k1, kc } = plan.range(task);
                 let mine = (&spills[2 * task][..], &spills[2 * task + 1][..]);
@@ -1150,6 +1187,7 @@ impl<const D: usize> Simulation<D> {
                 let mut bt = Batch::<D>::default();
                 let mut gd = touching::Group::<D>::default();
                 let mut wb = WallBatch::<D>::default();
+                let mut moved = false;
                 let (mut e, mut k, mut c) = (a0, k0, 0);
                 // The prefetch of the partners' records (below): the next particle to fetch
                 // and the end of the range to fetch.
@@ -1318,11 +1356,14 @@ impl<const D: usize> Simulation<D> {
                                 po.coh[q] = CohSum::ZERO;
                             }
                         }
-                        kick(a, &mut po, q, &cs);
+                        moved |= kick(a, &mut po, q, &cs);
                     }
                     e = e2;
                 }
-                *out = clock.map_or(0.0, |c| c.elapsed().as_secs_f64());
+                *out = TaskOut {
+                    secs: clock.map_or(0.0, |c| c.elapsed().as_secs_f64()),
+                    moved,
+                };
             };
         // The dense form's flags of the histories that may be non-zero, from the histories
         // when not known (the first dense pass after a rebuild, a reorder, a load or a pass
@@ -1338,6 +1379,7 @@ impl<const D: usize> Simulation<D> {
             touch: if sparse { &mut [] } else { &mut nl.touch },
         };
         let parts = PartsMut {
+            x,
             v,
             omega,
             f,
@@ -1365,7 +1407,7 @@ impl<const D: usize> Simulation<D> {
             s.sums_zero = true;
         }
         if timed {
-            s.balance.update(&s.plan, s.task_out.iter().copied());
+            s.balance.update(&s.plan, s.task_out.iter().map(|o| o.secs));
         }
         if update && budget {
             let part = fixed_sum(&s.part_power);
@@ -1379,6 +1421,7 @@ impl<const D: usize> Simulation<D> {
                 self.work.rolling += roll * dt;
             }
         }
+        drift && self.scratch.task_out.iter().any(|o| o.moved)
     }
 
     /// Normal (Hertz or Hooke) and tangential spring energy of the contacts of wall `w` at time
@@ -1604,10 +1647,12 @@ impl<const D: usize> Simulation<D> {
     }
 }
 
-/// Velocities and angular velocities that a pair law reads: those of particle `i` at
-/// `v[i - at]` (all particles' in phase 1, `at` = 0; a range's own in phase 2).
+/// Positions, velocities and angular velocities that a pair law reads: those of particle `i`
+/// at `x[i - at]`, `v[i - at]` (all particles' in phase 1, `at` = 0; a range's own in phase
+/// 2, where the range's kicks may also advance them to the next step, [`KickIn::drift`]).
 #[derive(Clone, Copy)]
 struct Vel<'a, const D: usize> {
+    x: &'a [Vect<D>],
     v: &'a [Vect<D>],
     omega: &'a [Vector3<f64>],
     at: usize,
@@ -1618,7 +1663,6 @@ struct WallsIn<'a, const D: usize> {
     walls: &'a [WallAt<D>],
     dt: f64,
     cp: ContactParams,
-    x: &'a [Vect<D>],
     radius: &'a [f64],
     mass: &'a [f64],
     update: bool,
@@ -1737,6 +1781,16 @@ static SPREAD: [u64; 256] = {
     t
 };
 
+/// What a task of the force pass's walk reports.
+#[derive(Clone, Copy, Debug, Default)]
+struct TaskOut {
+    /// The seconds its walk took (0 with one task: not timed).
+    secs: f64,
+    /// Whether one of its particles moved beyond the neighbour check's limit
+    /// ([`KickIn::drift`]).
+    moved: bool,
+}
+
 /// Per-pair storage of a contiguous run of pairs (the rolling histories empty unless kept).
 struct PairsMut<'a, const D: usize> {
     hist: &'a mut [Vect<D>],
@@ -1770,6 +1824,9 @@ impl<const D: usize> Split for PairsMut<'_, D> {
 /// in the sparse form, by `sums` in the dense form, until the particle kernel writes the
 /// particle's force and torque to `f` and `torque`.
 struct PartsMut<'a, const D: usize> {
+    /// Positions: read by the range's laws, and advanced to the next step after the kick when
+    /// the pass takes the next step's first half too ([`KickIn::drift`]).
+    x: &'a mut [Vect<D>],
     /// Velocities and angular velocities: read by the range's laws, then advanced by the
     /// second half kick of velocity Verlet once the particle's force is complete.
     v: &'a mut [Vect<D>],
@@ -1795,6 +1852,7 @@ struct PartsMut<'a, const D: usize> {
 impl<const D: usize> Split for PartsMut<'_, D> {
     fn split_at(self, at: usize) -> (Self, Self) {
         let st = self.stride;
+        let (x0, x1) = self.x.split_at_mut(at);
         let (v0, v1) = self.v.split_at_mut(at);
         let (o0, o1) = self.omega.split_at_mut(at);
         let (f0, f1) = self.f.split_at_mut(at);
@@ -1809,6 +1867,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
         let (s0, s1) = split_used(self.sums, at);
         (
             Self {
+                x: x0,
                 v: v0,
                 omega: o0,
                 f: f0,
@@ -1824,6 +1883,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 stride: st,
             },
             Self {
+                x: x1,
                 v: v1,
                 omega: o1,
                 f: f1,
@@ -1843,9 +1903,11 @@ impl<const D: usize> Split for PartsMut<'_, D> {
 }
 
 impl<const D: usize> PartsMut<'_, D> {
-    /// The range's velocities, for the laws of its own pairs (`a0`: its first particle).
+    /// The range's positions and velocities, for the laws of its own pairs (`a0`: its first
+    /// particle).
     fn vel(&self, a0: usize) -> Vel<'_, D> {
         Vel {
+            x: self.x,
             v: self.v,
             omega: self.omega,
             at: a0,
@@ -1884,12 +1946,21 @@ struct KickIn<'a, const D: usize> {
     dt: f64,
     update: bool,
     budget: bool,
+    /// Whether the kick goes on with the next step's first half (`initial_integrate`'s update
+    /// of the particle, and its neighbour check against `x_build` at `limit`): the pass
+    /// then leaves the particles at the next step's positions and half-step velocities.
+    drift: bool,
+    limit: Option<f64>,
+    x_build: &'a [Vect<D>],
 }
 
 /// A particle whose contacts and walls are all added (its sums `cs`: the torque −R (Σ n × F_t)
 /// of its pairs and walls, `troll` its rolling torques and, with the budget, the parts and
 /// the wall power): gravity, drag, the second half kick and its powers, into slot `q` of
-/// `out`. Both forms end each particle here. Always inlined, so that the sums stay in
+/// `out`. With [`KickIn::drift`], then the next step's first half ([`Simulation::initial_integrate`]
+/// for this particle, the same operations on the same values, so the same bits), while the
+/// particle's data are in cache: returns whether it moved beyond the neighbour check's limit.
+/// Both forms end each particle here. Always inlined, so that the sums stay in
 /// registers: the closure it replaced, called from both walks and kept out of line, built
 /// the sums in memory and took a `walls_done` switch; the dense walk now builds them from its
 /// slots in place: 50 fewer instructions per particle-step from this alone (1,213 → 1,163,
@@ -1901,7 +1972,7 @@ fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
     out: &mut PartsMut<'_, D>,
     q: usize,
     cs: &ContactSum<D>,
-) {
+) -> bool {
     let r = k.radius[a];
     let mut f = cs.f;
     let mut torque = cs.torque;
@@ -1924,7 +1995,7 @@ fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
     out.f[q] = f;
     out.torque[q] = torque;
     if !k.update {
-        return;
+        return false;
     }
     // Velocity Verlet's second half kick (LAMMPS `FixNVESphere::final_integrate`):
     // v_n = v_{n-1/2} + ½Δt F_n/m, ω likewise with I = (2/5) m R². No law of this step reads
@@ -1949,6 +2020,18 @@ fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
             out.proll[q] = -cs.troll.dot(&w_full);
         }
     }
+    if !k.drift {
+        return false;
+    }
+    // The next step's first half, as `initial_integrate` writes it: v += ½Δt F/m, x += Δt v,
+    // ω += ½Δt τ/I, from the force and torque just stored.
+    let v_half = v_full + f * (dtf / m);
+    let x_next = out.x[q] + v_half * k.dt;
+    out.v[q] = v_half;
+    out.x[q] = x_next;
+    out.omega[q] = w_full + torque * (dtf / (INERTIA_FACTOR * r * r * m));
+    k.limit
+        .is_some_and(|lim| moved_beyond(&x_next, &k.x_build[a], lim))
 }
 
 impl<const D: usize> ContactSum<D> {
@@ -1992,7 +2075,7 @@ impl<const D: usize> ContactSum<D> {
     }
 }
 
-/// Adds the wall contacts of particle `a` (velocity `va`, angular velocity `wa`) to its contact
+/// Adds the wall contacts of particle `a` (position `xa`, velocity `va`, angular velocity `wa`) to its contact
 /// sums `cs` (its pair sums, the torque already −R (Σ n × F_t)), updating its wall histories
 /// `wh` and wall rolling histories `whr`:
 /// the sparse form's walls (the dense form's are batched, `walls_block`, with the same bits).
@@ -2003,12 +2086,12 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
     gi: &WallsIn<'_, D>,
     slots: &Slots<C, R, Dm, N>,
     a: usize,
-    (va, wa): (&Vect<D>, &Vector3<f64>),
+    (xa, va, wa): (&Vect<D>, &Vect<D>, &Vector3<f64>),
     cs: &mut ContactSum<D>,
     wh: &mut [Vect<D>],
     whr: &mut [Vector3<f64>],
 ) {
-    let (x, mass) = (gi.x, gi.mass);
+    let mass = gi.mass;
     let (dt, cp) = (gi.dt, gi.cp);
     let r = gi.radius[a];
     for (w, wall) in gi.walls.iter().enumerate() {
@@ -2016,7 +2099,7 @@ fn wall_sum<const D: usize, C: Cohesion, R: Rolling, Dm: Damping, N: NormalLaw>(
         let mut no_rh = Vector3::zeros();
         let rh = if R::HISTORY { &mut whr[w] } else { &mut no_rh };
         let contact = if wall.active {
-            wall.contact(&x[a], r).and_then(|wc| {
+            wall.contact(xa, r).and_then(|wc| {
                 Geometry::wall(wc.n, wc.r, va, &wc.v_wall, wa, r, wc.r_eff, mass[a])
                     .map(|g| (wc, g))
             })

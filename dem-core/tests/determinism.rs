@@ -363,3 +363,41 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
         );
     }
 }
+
+/// A run's force passes take the next step's first half of velocity Verlet in their kicks
+/// (`KickIn::drift` in `sim.rs`), except at the run's last step and at a check's; a run of one
+/// step never does. So `run(n)` must give the bits of n calls of `run(1)`: the fused update is
+/// the same operations on the same values as `initial_integrate`'s, and its neighbour check
+/// the same test. Compared: x, v, ω, F and torque of every sphere, the booked works (energy
+/// budget on), the list builds and sorts; in both force forms, on 2 threads, over 2000 steps
+/// with rebuilds, re-sorts and 19 checks (every 100 steps) in them.
+/// Cost: 4 runs × 2000 steps of 10⁴ spheres, about 15 s.
+#[test]
+fn one_run_gives_the_bits_of_single_steps() {
+    use dem_core::ForceForm;
+    for form in [ForceForm::Dense, ForceForm::Sparse] {
+        common::on_threads(2, || {
+            let mut a = pile(0.1 * D_GRAIN);
+            a.config.energy_budget = true;
+            a.set_force_form(form);
+            let mut b = a.clone();
+            a.run(2000).unwrap();
+            for _ in 0..2000 {
+                b.run(1).unwrap();
+            }
+            assert!(
+                a.neighbors.builds > 3 && a.neighbors.sorts > 1,
+                "the test must exercise rebuilds and re-sorts"
+            );
+            assert_eq!(
+                (a.neighbors.builds, a.neighbors.sorts),
+                (b.neighbors.builds, b.neighbors.sorts)
+            );
+            assert!(
+                state_bits(&a) == state_bits(&b),
+                "{form:?}: run(2000) differs from 2000 × run(1)"
+            );
+            assert_eq!(a.work, b.work);
+        });
+    }
+}
