@@ -215,6 +215,13 @@ struct Scratch<const D: usize> {
     near: WallNear<D>,
     /// The dense walk's copy of each particle's position and radius, one record each.
     xr: Vec<Xr<D>>,
+    /// The next pass's `xr`, written by the kicks of a dense pass that takes the next step's
+    /// first half ([`KickIn::drift`]), so that the next pass need not fill `xr` in a pass of
+    /// its own; swapped in when `xr_next_ready`.
+    xr_next: Vec<Xr<D>>,
+    /// Whether `xr_next` holds the particles' positions and radii as they are now: set by such
+    /// a pass, cleared by a re-sort (`run_impl`) and by any other pass.
+    xr_next_ready: bool,
     /// The dense walk's contact sums of each particle (`scatter.rs`); empty in the sparse form.
     sums: Vec<Sum>,
     /// Whether `sums`, `part_parts` and `part_coh` hold +0 only: true after a dense pass, whose
@@ -576,7 +583,13 @@ impl<const D: usize> Simulation<D> {
                 // The cell grid needs a finite bounding box: a state that blew up since the
                 // last check is reported here rather than binned.
                 self.check_binnable()?;
+                let sorts = self.neighbors.sorts;
                 self.rebuild(sort);
+                // A re-sort moved the particles in the arrays: the records the last pass
+                // wrote for this one are in the old order.
+                if self.neighbors.sorts != sorts {
+                    self.scratch.xr_next_ready = false;
+                }
             }
             self.neighbors.search_seconds += search.elapsed().as_secs_f64();
             // The force pass ends with velocity Verlet's second half kick, particle by
@@ -783,8 +796,22 @@ impl<const D: usize> Simulation<D> {
         if sparse {
             s.sums.clear();
         } else {
-            Xr::fill(&mut s.xr, &x[..], radius);
+            if std::mem::take(&mut s.xr_next_ready) && s.xr_next.len() == n {
+                std::mem::swap(&mut s.xr, &mut s.xr_next);
+                debug_assert!(
+                    (s.xr.iter().zip(x.iter()).zip(radius))
+                        .all(|((xr, x), &r)| xr.same_bits(&Xr::new(x, r))),
+                    "Scratch::xr_next is stale"
+                );
+            } else {
+                Xr::fill(&mut s.xr, &x[..], radius);
+            }
             s.sums.resize(n, Sum::ZERO);
+        }
+        // The dense form's kicks of a drifting pass write the next pass's records.
+        let xr_next_written = drift && !sparse;
+        if xr_next_written {
+            s.xr_next.resize(n, Xr::default());
         }
         let xr = &s.xr[..];
         let simd = touching::Simd::detect();
@@ -1013,8 +1040,8 @@ impl<const D: usize> Simulation<D> {
                         }
                         // The tests of wall.contact and Geometry::wall (not `wc.r < r`: a NaN goes
                         // on to the law, as there).
-                        // The position from `xr` (the same values as `x`, filled at the start
-                        // of every dense pass, the only form that calls `walls_block`), which
+                        // The position from `xr` (the same values as `x`, at the start of every
+                        // dense pass, the only form that calls `walls_block`), which
                         // the block's pair tests have just read: `x[a]` had left the cache.
                         #[allow(clippy::neg_cmp_op_on_partial_ord)]
                         let wc = if wall.active {
@@ -1396,6 +1423,11 @@ impl<const D: usize> Simulation<D> {
             pp: &mut s.part_power,
             proll: &mut s.part_roll,
             sums: &mut s.sums,
+            xr_next: if xr_next_written {
+                &mut s.xr_next
+            } else {
+                &mut []
+            },
             stride,
         };
         let times = &mut s.task_out;
@@ -1421,6 +1453,7 @@ impl<const D: usize> Simulation<D> {
                 self.work.rolling += roll * dt;
             }
         }
+        self.scratch.xr_next_ready = xr_next_written;
         drift && self.scratch.task_out.iter().any(|o| o.moved)
     }
 
@@ -1527,32 +1560,57 @@ impl<const D: usize> Simulation<D> {
             .count()
     }
 
+    /// Overlap δ/R of listed pair k, R the smaller radius, when it touches.
+    fn pair_overlap_ratio(&self, k: usize) -> Option<f64> {
+        let (p, nl) = (&self.particles, &self.neighbors);
+        let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
+        let delta = self.pair_overlap(k);
+        (delta > 0.0).then(|| delta / p.radius[i].min(p.radius[j]))
+    }
+
+    /// Overlap δ/R of particle `a` with `wall`, when it touches.
+    fn wall_overlap_ratio(&self, wall: &Wall<D>, a: usize) -> Option<f64> {
+        let p = &self.particles;
+        let wc = wall.contact(&p.x[a], p.radius[a], self.time)?;
+        Some((p.radius[a] - wc.r) / p.radius[a])
+    }
+
     /// Largest and mean overlap δ/R over the touching pairs and wall contacts.
     pub fn overlap_stats(&self) -> (f64, f64) {
         let p = &self.particles;
         let nl = &self.neighbors;
         let (mut max, mut sum, mut count) = (0.0f64, 0.0, 0usize);
-        for k in 0..nl.pi.len() {
-            let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
-            let delta = self.pair_overlap(k);
-            if delta > 0.0 {
-                let ratio = delta / p.radius[i].min(p.radius[j]);
-                max = max.max(ratio);
-                sum += ratio;
-                count += 1;
-            }
-        }
-        for wall in self.walls.iter().filter(|w| w.active(self.time)) {
-            for a in 0..p.len() {
-                if let Some(wc) = wall.contact(&p.x[a], p.radius[a], self.time) {
-                    let ratio = (p.radius[a] - wc.r) / p.radius[a];
-                    max = max.max(ratio);
-                    sum += ratio;
-                    count += 1;
-                }
-            }
+        let ratios = (0..nl.pi.len()).filter_map(|k| self.pair_overlap_ratio(k));
+        let walls = self.walls.iter().filter(|w| w.active(self.time));
+        let wall_ratios =
+            walls.flat_map(|w| (0..p.len()).filter_map(move |a| self.wall_overlap_ratio(w, a)));
+        for ratio in ratios.chain(wall_ratios) {
+            max = max.max(ratio);
+            sum += ratio;
+            count += 1;
         }
         (max, if count > 0 { sum / count as f64 } else { 0.0 })
+    }
+
+    /// The largest overlap δ/R over the touching pairs and wall contacts (0 with none), as
+    /// [`Simulation::overlap_stats`] gives it, in parallel: the check's one figure. A maximum
+    /// does not depend on the order it is taken in. The serial walk took 5 ms per check on
+    /// the 50k packing (1.3 % of a step every 100 steps, not shared between threads).
+    fn largest_overlap_ratio(&self) -> f64 {
+        let p = &self.particles;
+        let pairs = (0..self.neighbors.pi.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .filter_map(|k| self.pair_overlap_ratio(k))
+            .reduce(|| 0.0, f64::max);
+        let walls = self.walls.iter().filter(|w| w.active(self.time));
+        walls.fold(pairs, |max, w| {
+            (0..p.len())
+                .into_par_iter()
+                .with_min_len(4096)
+                .filter_map(|a| self.wall_overlap_ratio(w, a))
+                .reduce(|| max, f64::max)
+        })
     }
 
     /// Non-finite check (SPEC: the step never panics on physics; non-finite state is reported
@@ -1583,7 +1641,7 @@ impl<const D: usize> Simulation<D> {
                 cause: self.likely_cause(),
             });
         }
-        let (max, _) = self.overlap_stats();
+        let max = self.largest_overlap_ratio();
         self.max_overlap_ratio = self.max_overlap_ratio.max(max);
         Ok(())
     }
@@ -1846,6 +1904,9 @@ struct PartsMut<'a, const D: usize> {
     proll: &'a mut [f64],
     /// The dense form's sums of the force and n × F_t (empty in the sparse form).
     sums: &'a mut [Sum],
+    /// The next pass's position and radius records (`Scratch::xr_next`), written by a
+    /// drifting kick; empty when the pass writes none.
+    xr_next: &'a mut [Xr<D>],
     stride: usize,
 }
 
@@ -1865,6 +1926,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
         let (p0, p1) = split_used(self.pp, at);
         let (q0, q1) = split_used(self.proll, at);
         let (s0, s1) = split_used(self.sums, at);
+        let (n0, n1) = split_used(self.xr_next, at);
         (
             Self {
                 x: x0,
@@ -1880,6 +1942,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 pp: p0,
                 proll: q0,
                 sums: s0,
+                xr_next: n0,
                 stride: st,
             },
             Self {
@@ -1896,6 +1959,7 @@ impl<const D: usize> Split for PartsMut<'_, D> {
                 pp: p1,
                 proll: q1,
                 sums: s1,
+                xr_next: n1,
                 stride: st,
             },
         )
@@ -2029,6 +2093,9 @@ fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
     let x_next = out.x[q] + v_half * k.dt;
     out.v[q] = v_half;
     out.x[q] = x_next;
+    if let Some(xr) = out.xr_next.get_mut(q) {
+        *xr = Xr::new(&x_next, r);
+    }
     out.omega[q] = w_full + torque * (dtf / (INERTIA_FACTOR * r * r * m));
     k.limit
         .is_some_and(|lim| moved_beyond(&x_next, &k.x_build[a], lim))
@@ -2307,15 +2374,10 @@ fn validate<const D: usize>(
 mod tests {
     use super::{flag_mask, set_flags};
 
-    /// The walls' Verlet list culls: in a settled-looking pile in a tube (a compressed lattice,
-    /// spheres at rest), most spheres are far from the tube and the floor and are not their
-    /// candidates, while every sphere touching a wall is. (That culling keeps the bits is
-    /// `tests/wall_verlet_list.rs`.) The list is built as the step builds it (a pair-list
-    /// build, then `WallNear::refresh`), without running a step: a unit test that runs one makes
-    /// this crate's unit-test binary compile every instance of the step. Cost: one list build
-    /// of ~3,000 spheres, milliseconds.
-    #[test]
-    fn the_walls_verlet_list_keeps_the_touching_spheres_and_culls_the_far_ones() {
+    /// A compressed lattice of spheres at rest in a tube with a floor: spheres of 4 mm in a
+    /// tube of radius 4 cm, grown 20 % after placing, so that most touch and those at the
+    /// boundary press on the walls.
+    fn pressed_pile_in_tube() -> crate::Simulation<3> {
         use crate::packing::{generate, Arrangement, Fill, Region};
         use crate::walls::{Wall, WallShape};
         use crate::{Particles, SimConfig, Simulation, Vect};
@@ -2359,7 +2421,33 @@ mod tests {
                 curvature: Default::default(),
             },
         );
-        let mut sim = Simulation::new(cfg, p, vec![floor, tube]).unwrap();
+        Simulation::new(cfg, p, vec![floor, tube]).unwrap()
+    }
+
+    /// The check's parallel largest overlap is `overlap_stats`'s serial one, on pairs and
+    /// walls (both in contact here). Cost: one list build of ~3,000 spheres, milliseconds.
+    #[test]
+    fn the_checks_largest_overlap_is_overlap_stats_one() {
+        let mut sim = pressed_pile_in_tube();
+        sim.rebuild(true);
+        let (max, mean) = sim.overlap_stats();
+        assert!(
+            max > 0.1 && mean > 0.0,
+            "the pile must press: {max}, {mean}"
+        );
+        assert_eq!(sim.largest_overlap_ratio().to_bits(), max.to_bits());
+    }
+
+    /// The walls' Verlet list culls: in a settled-looking pile in a tube (a compressed lattice,
+    /// spheres at rest), most spheres are far from the tube and the floor and are not their
+    /// candidates, while every sphere touching a wall is. (That culling keeps the bits is
+    /// `tests/wall_verlet_list.rs`.) The list is built as the step builds it (a pair-list
+    /// build, then `WallNear::refresh`), without running a step: a unit test that runs one makes
+    /// this crate's unit-test binary compile every instance of the step. Cost: one list build
+    /// of ~3,000 spheres, milliseconds.
+    #[test]
+    fn the_walls_verlet_list_keeps_the_touching_spheres_and_culls_the_far_ones() {
+        let mut sim = pressed_pile_in_tube();
         sim.rebuild(true);
         let stride = sim.wall_stride();
         sim.scratch.near.refresh(

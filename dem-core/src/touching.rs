@@ -65,6 +65,11 @@ impl<const D: usize> Xr<D> {
         Self { v }
     }
 
+    /// Whether two records hold the same bits.
+    pub(crate) fn same_bits(&self, o: &Self) -> bool {
+        (self.v.iter().zip(&o.v)).all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
     /// The position.
     #[inline(always)]
     pub(crate) fn x(&self) -> Vect<D> {
