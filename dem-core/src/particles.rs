@@ -21,9 +21,11 @@ pub struct Particles<const D: usize> {
     pub v: Vec<Vect<D>>,
     /// Angular velocities (rad/s); only z is non-zero in 2D.
     pub omega: Vec<Vector3<f64>>,
-    /// Forces from the last evaluation (N).
+    /// Forces from the last evaluation (N). Within a `Simulation::run` they are stored only
+    /// at the run's last step and at a check's (the others take the next step's first half in
+    /// the same pass, `sim.rs`): between runs they are always the last step's.
     pub f: Vec<Vect<D>>,
-    /// Torques from the last evaluation (N·m).
+    /// Torques from the last evaluation (N·m), stored as `f` is.
     pub torque: Vec<Vector3<f64>>,
     /// Radii (m).
     pub radius: Vec<f64>,

@@ -2056,8 +2056,13 @@ fn kick<const D: usize, R: Rolling, const G: bool, const DR: bool>(
     if R::ACTIVE {
         torque += cs.troll;
     }
-    out.f[q] = f;
-    out.torque[q] = torque;
+    // Stored for the readers of the state between runs and at a check, and for the next
+    // step's first half: a drifting kick takes that half itself, from these values, so no one
+    // reads them before the next pass stores them again (saves 48 bytes of stores a particle).
+    if !k.drift {
+        out.f[q] = f;
+        out.torque[q] = torque;
+    }
     if !k.update {
         return false;
     }
