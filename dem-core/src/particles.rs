@@ -23,7 +23,8 @@ pub struct Particles<const D: usize> {
     pub omega: Vec<Vector3<f64>>,
     /// Forces from the last evaluation (N). Within a `Simulation::run` they are stored only
     /// at the run's last step and at a check's (the others take the next step's first half in
-    /// the same pass, `sim.rs`): between runs they are always the last step's.
+    /// the same pass, `sim.rs`): between runs they are the last step's (after a run that ended
+    /// with an error, unspecified: the state is not finite then).
     pub f: Vec<Vect<D>>,
     /// Torques from the last evaluation (N·m), stored as `f` is.
     pub torque: Vec<Vector3<f64>>,

@@ -535,6 +535,8 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         slots: Slots<C, R, Dm, N>,
     ) {
+        // As at a run's start (`run_impl`): the state may have changed since a drifting pass.
+        self.scratch.xr_next_ready = false;
         self.rebuild(false);
         self.compute_forces::<C, R, Dm, N, G, DR>(slots, false, false);
         self.forces_ready = true;
@@ -556,6 +558,10 @@ impl<const D: usize> Simulation<D> {
         slots: Slots<C, R, Dm, N>,
         n: u64,
     ) -> Result<(), DemError> {
+        // Records a drifting pass wrote are for the step after it within its run: a run that
+        // ended with an error after one (`check_binnable`) leaves them, and the state may
+        // have been changed since.
+        self.scratch.xr_next_ready = false;
         if !self.forces_ready {
             self.setup_impl::<C, R, Dm, N, G, DR>(slots);
         }
@@ -583,13 +589,7 @@ impl<const D: usize> Simulation<D> {
                 // The cell grid needs a finite bounding box: a state that blew up since the
                 // last check is reported here rather than binned.
                 self.check_binnable()?;
-                let sorts = self.neighbors.sorts;
                 self.rebuild(sort);
-                // A re-sort moved the particles in the arrays: the records the last pass
-                // wrote for this one are in the old order.
-                if self.neighbors.sorts != sorts {
-                    self.scratch.xr_next_ready = false;
-                }
             }
             self.neighbors.search_seconds += search.elapsed().as_secs_f64();
             // The force pass ends with velocity Verlet's second half kick, particle by
@@ -611,6 +611,11 @@ impl<const D: usize> Simulation<D> {
     /// Rebuilds the neighbour list, re-sorting the particles first with `sort` (or when they
     /// were never sorted).
     fn rebuild(&mut self, sort: bool) {
+        // A re-sort moves the particles in the arrays: records the last pass wrote for the
+        // next one (`Scratch::xr_next`) would be in the old order.
+        if sort || self.neighbors.x_sort.len() != self.particles.len() {
+            self.scratch.xr_next_ready = false;
+        }
         let stride = self.wall_stride();
         let rolling = self
             .config
@@ -686,8 +691,9 @@ impl<const D: usize> Simulation<D> {
 
     /// Force and torque on every particle; `update` = a real step (history and work updated,
     /// and the velocities advanced by velocity Verlet's second half kick); with `drift` too,
-    /// each particle then goes on with the next step's first half ([`KickIn::drift`]), and
-    /// the pass returns whether one moved beyond the neighbour check's limit (false without).
+    /// each particle then goes on with the next step's first half ([`KickIn::drift`]; the
+    /// force and torque are then not stored), and the pass returns whether one moved beyond
+    /// the neighbour check's limit (false without).
     ///
     /// Each pair once (its force on i, n × F_t, and with a rolling model its torque), added to
     /// both of its particles in list order, so that a particle's contacts are summed in the
@@ -1880,7 +1886,8 @@ impl<const D: usize> Split for PairsMut<'_, D> {
 /// Per-particle sums and outputs of a contiguous run of particles (the unused budget and
 /// rolling arrays empty). The pair sums (the force and n × F_t) are held by `f` and `torque`
 /// in the sparse form, by `sums` in the dense form, until the particle kernel writes the
-/// particle's force and torque to `f` and `torque`.
+/// particle's force and torque to `f` and `torque` (unless it drifts, [`KickIn::drift`]:
+/// then the sparse form leaves its pair sums there).
 struct PartsMut<'a, const D: usize> {
     /// Positions: read by the range's laws, and advanced to the next step after the kick when
     /// the pass takes the next step's first half too ([`KickIn::drift`]).
@@ -2021,9 +2028,10 @@ struct KickIn<'a, const D: usize> {
 /// A particle whose contacts and walls are all added (its sums `cs`: the torque −R (Σ n × F_t)
 /// of its pairs and walls, `troll` its rolling torques and, with the budget, the parts and
 /// the wall power): gravity, drag, the second half kick and its powers, into slot `q` of
-/// `out`. With [`KickIn::drift`], then the next step's first half ([`Simulation::initial_integrate`]
-/// for this particle, the same operations on the same values, so the same bits), while the
-/// particle's data are in cache: returns whether it moved beyond the neighbour check's limit.
+/// `out`. With [`KickIn::drift`], then the next step's first half
+/// ([`Simulation::initial_integrate`] for this particle, the same operations on the same
+/// values, so the same bits) and its next `Xr` record, while the particle's data are in cache:
+/// returns whether it moved beyond the neighbour check's limit.
 /// Both forms end each particle here. Always inlined, so that the sums stay in
 /// registers: the closure it replaced, called from both walks and kept out of line, built
 /// the sums in memory and took a `walls_done` switch; the dense walk now builds them from its
@@ -2147,7 +2155,8 @@ impl<const D: usize> ContactSum<D> {
     }
 }
 
-/// Adds the wall contacts of particle `a` (position `xa`, velocity `va`, angular velocity `wa`) to its contact
+/// Adds the wall contacts of particle `a` (position `xa`, velocity `va`, angular velocity `wa`)
+/// to its contact
 /// sums `cs` (its pair sums, the torque already −R (Σ n × F_t)), updating its wall histories
 /// `wh` and wall rolling histories `whr`:
 /// the sparse form's walls (the dense form's are batched, `walls_block`, with the same bits).
@@ -2430,7 +2439,8 @@ mod tests {
     }
 
     /// The check's parallel largest overlap is `overlap_stats`'s serial one, on pairs and
-    /// walls (both in contact here). Cost: one list build of ~3,000 spheres, milliseconds.
+    /// walls, and on the walls alone. Cost: one list
+    /// build of ~3,000 spheres, milliseconds.
     #[test]
     fn the_checks_largest_overlap_is_overlap_stats_one() {
         let mut sim = pressed_pile_in_tube();
@@ -2441,6 +2451,12 @@ mod tests {
             "the pile must press: {max}, {mean}"
         );
         assert_eq!(sim.largest_overlap_ratio().to_bits(), max.to_bits());
+        // The walls alone: with the pairs in, a wall maximum below theirs is not checked.
+        sim.neighbors.pi.clear();
+        sim.neighbors.pj.clear();
+        let (wall_max, _) = sim.overlap_stats();
+        assert!(wall_max > 0.0, "the pile must press on its walls");
+        assert_eq!(sim.largest_overlap_ratio().to_bits(), wall_max.to_bits());
     }
 
     /// The walls' Verlet list culls: in a settled-looking pile in a tube (a compressed lattice,

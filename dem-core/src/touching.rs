@@ -4,8 +4,9 @@
 //! A pair (i, j) touches when `!(|x_i − x_j|² >= (R_i + R_j)²)`: the test of
 //! [`crate::contact::Geometry::pair`] on the same values, written so that a NaN counts as
 //! touching and goes on to the contact law, which reports it. Each particle's position and
-//! radius are one 32-byte record ([`Xr`]), copied from the state's arrays at the start of the
-//! pass.
+//! radius are one 32-byte record ([`Xr`]), written by the last pass's kicks when it took this
+//! step's first half (`sim.rs`, `KickIn::drift`), otherwise copied from the state's arrays at
+//! the start of the pass.
 //!
 //! Where the CPU has AVX2 ([`hits`] takes `pulp`'s run-time token) the test takes four pairs at
 //! a time: the four pairs' records are subtracted (and, for the radii, added) as whole

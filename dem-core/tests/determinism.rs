@@ -401,3 +401,68 @@ fn one_run_gives_the_bits_of_single_steps() {
         });
     }
 }
+
+/// The same in 2D with every effect the drift's kick handles: the EPSD2 rolling model (which
+/// runs the sparse form, and adds its torque to the torque the next first half reads), Stokes
+/// drag, SJKR cohesion, gravity and a rising floor, the budget on, on 1 and 2 threads:
+/// `run(300)` must give the bits of 300 calls of `run(1)`, with three checks in between.
+/// Cost: 4 runs × 300 steps of ~2,500 discs, about a second.
+#[test]
+fn one_run_gives_the_bits_of_single_steps_in_2d_with_rolling_drag_and_cohesion() {
+    use dem_core::contact::rolling::RollingModel;
+    use dem_core::effects::stokes_drag::StokesDrag;
+    for threads in [1, 2] {
+        common::on_threads(threads, || {
+            let mut p = common::sand_lattice(
+                Region::Box {
+                    lo: Vect::<2>::new(0.0, 0.0),
+                    hi: Vect::<2>::new(0.2, 0.2),
+                },
+                D_GRAIN,
+                0.1,
+                5,
+                None,
+            );
+            let mut rng = Rng::new(17);
+            for k in 0..p.len() {
+                p.radius[k] *= 1.3;
+                p.v[k] = Vect::<2>::new(rng.normal(), rng.normal()) * 0.1;
+                p.omega[k] = nalgebra::Vector3::new(0.0, 0.0, rng.normal() * 20.0);
+            }
+            let cfg = SimConfig {
+                dt: 1.0e-5,
+                skin: 0.1 * D_GRAIN,
+                gravity: Some(Gravity {
+                    g: Vect::<2>::new(0.0, -9.81),
+                }),
+                drag: Some(StokesDrag {
+                    viscosity: 1.0e-3,
+                    fluid_velocity: Vect::<2>::new(0.05, 0.0),
+                }),
+                rolling: Some(RollingModel::Epsd2 { mu_r: 0.1 }),
+                cohesion: Some(Sjkr {
+                    energy_density: 2.0e4,
+                }),
+                energy_budget: true,
+                ..Default::default()
+            };
+            let mut floor = Wall::plane("floor", Vect::<2>::zeros(), Vect::<2>::new(0.0, 1.0));
+            floor.lift = Some(Lift {
+                start: 0.0,
+                speed: 0.01,
+            });
+            let mut a = Simulation::new(cfg, p, vec![floor]).unwrap();
+            let mut b = a.clone();
+            a.run(300).unwrap();
+            for _ in 0..300 {
+                b.run(1).unwrap();
+            }
+            assert!(a.neighbors.builds > 1, "the test must exercise a rebuild");
+            assert!(
+                state_bits(&a) == state_bits(&b),
+                "{threads} thread(s): run(300) differs from 300 × run(1)"
+            );
+            assert_eq!(a.work, b.work);
+        });
+    }
+}
