@@ -2439,8 +2439,7 @@ mod tests {
     }
 
     /// The check's parallel largest overlap is `overlap_stats`'s serial one, on pairs and
-    /// walls, and on the walls alone. Cost: one list
-    /// build of ~3,000 spheres, milliseconds.
+    /// walls, and on the walls alone. Cost: one list build of ~3,000 spheres, milliseconds.
     #[test]
     fn the_checks_largest_overlap_is_overlap_stats_one() {
         let mut sim = pressed_pile_in_tube();
