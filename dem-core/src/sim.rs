@@ -566,14 +566,13 @@ impl<const D: usize> Simulation<D> {
             self.setup_impl::<C, R, Dm, N, G, DR>(slots);
         }
         let dt = self.config.dt;
-        // Whether the last force pass took this step's first half too ([`KickIn::drift`]),
-        // and then whether a particle moved beyond the neighbour check's limit in it.
-        let (mut drifted, mut moved_in_pass) = (false, false);
+        // When the last force pass took this step's first half too ([`KickIn::drift`]): its
+        // answer to `initial_integrate`'s question, whether the list needs a build.
+        let mut drifted: Option<bool> = None;
         for s in 0..n {
-            let moved = if drifted {
-                moved_in_pass || self.neighbors.moved_limit(self.particles.len()).is_none()
-            } else {
-                self.initial_integrate()
+            let moved = match drifted.take() {
+                Some(moved) => moved,
+                None => self.initial_integrate(),
             };
             let t_old = self.time;
             self.step += 1;
@@ -599,8 +598,8 @@ impl<const D: usize> Simulation<D> {
             // column), their data out of cache by then.
             let check =
                 self.config.check_every > 0 && self.step.is_multiple_of(self.config.check_every);
-            drifted = s + 1 < n && !check;
-            moved_in_pass = self.compute_forces::<C, R, Dm, N, G, DR>(slots, true, drifted);
+            let drift = s + 1 < n && !check;
+            drifted = self.compute_forces::<C, R, Dm, N, G, DR>(slots, true, drift);
             if check {
                 self.check()?;
             }
@@ -692,8 +691,8 @@ impl<const D: usize> Simulation<D> {
     /// Force and torque on every particle; `update` = a real step (history and work updated,
     /// and the velocities advanced by velocity Verlet's second half kick); with `drift` too,
     /// each particle then goes on with the next step's first half ([`KickIn::drift`]; the
-    /// force and torque are then not stored), and the pass returns whether one moved beyond
-    /// the neighbour check's limit (false without).
+    /// force and torque are then not stored), and the pass returns what `initial_integrate`
+    /// would have: whether the list needs a build (`None` without `drift`).
     ///
     /// Each pair once (its force on i, n × F_t, and with a rolling model its torque), added to
     /// both of its particles in list order, so that a particle's contacts are summed in the
@@ -717,7 +716,7 @@ impl<const D: usize> Simulation<D> {
         slots: Slots<C, R, Dm, N>,
         update: bool,
         drift: bool,
-    ) -> bool {
+    ) -> Option<bool> {
         let drift = drift && update;
         let np = self.neighbors.pi.len();
         let n = self.particles.len();
@@ -1460,7 +1459,7 @@ impl<const D: usize> Simulation<D> {
             }
         }
         self.scratch.xr_next_ready = xr_next_written;
-        drift && self.scratch.task_out.iter().any(|o| o.moved)
+        drift.then(|| limit.is_none() || self.scratch.task_out.iter().any(|o| o.moved))
     }
 
     /// Normal (Hertz or Hooke) and tangential spring energy of the contacts of wall `w` at time

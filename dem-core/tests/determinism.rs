@@ -275,22 +275,7 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
     use dem_core::ForceForm;
     let run_forms = |threads: usize, segments: &[(ForceForm, u64)], cohesion: Option<Sjkr>| {
         common::on_threads(threads, || {
-            let mut p = common::sand_lattice(
-                Region::Box {
-                    lo: Vect::<2>::new(0.0, 0.0),
-                    hi: Vect::<2>::new(0.2, 0.2),
-                },
-                D_GRAIN,
-                0.1,
-                5,
-                None,
-            );
-            let mut rng = Rng::new(13);
-            for k in 0..p.len() {
-                p.radius[k] *= 1.3;
-                p.v[k] = Vect::<2>::new(rng.normal(), rng.normal()) * 0.1;
-                p.omega[k] = nalgebra::Vector3::new(0.0, 0.0, rng.normal() * 20.0);
-            }
+            let p = pressed_discs(13);
             let cfg = SimConfig {
                 dt: 1.0e-5,
                 skin: 0.1 * D_GRAIN,
@@ -301,11 +286,7 @@ fn dense_form_gives_the_sparse_forms_bits_in_2d() {
                 cohesion,
                 ..Default::default()
             };
-            let mut floor = Wall::plane("floor", Vect::<2>::zeros(), Vect::<2>::new(0.0, 1.0));
-            floor.lift = Some(Lift {
-                start: 0.0,
-                speed: 0.01,
-            });
+            let floor = rising_floor_2d();
             let mut sim = Simulation::new(cfg, p, vec![floor]).unwrap();
             for &(form, steps) in segments {
                 sim.set_force_form(form);
@@ -413,22 +394,7 @@ fn one_run_gives_the_bits_of_single_steps_in_2d_with_rolling_drag_and_cohesion()
     use dem_core::effects::stokes_drag::StokesDrag;
     for threads in [1, 2] {
         common::on_threads(threads, || {
-            let mut p = common::sand_lattice(
-                Region::Box {
-                    lo: Vect::<2>::new(0.0, 0.0),
-                    hi: Vect::<2>::new(0.2, 0.2),
-                },
-                D_GRAIN,
-                0.1,
-                5,
-                None,
-            );
-            let mut rng = Rng::new(17);
-            for k in 0..p.len() {
-                p.radius[k] *= 1.3;
-                p.v[k] = Vect::<2>::new(rng.normal(), rng.normal()) * 0.1;
-                p.omega[k] = nalgebra::Vector3::new(0.0, 0.0, rng.normal() * 20.0);
-            }
+            let p = pressed_discs(17);
             let cfg = SimConfig {
                 dt: 1.0e-5,
                 skin: 0.1 * D_GRAIN,
@@ -446,11 +412,7 @@ fn one_run_gives_the_bits_of_single_steps_in_2d_with_rolling_drag_and_cohesion()
                 energy_budget: true,
                 ..Default::default()
             };
-            let mut floor = Wall::plane("floor", Vect::<2>::zeros(), Vect::<2>::new(0.0, 1.0));
-            floor.lift = Some(Lift {
-                start: 0.0,
-                speed: 0.01,
-            });
+            let floor = rising_floor_2d();
             let mut a = Simulation::new(cfg, p, vec![floor]).unwrap();
             let mut b = a.clone();
             a.run(300).unwrap();
@@ -465,4 +427,36 @@ fn one_run_gives_the_bits_of_single_steps_in_2d_with_rolling_drag_and_cohesion()
             assert_eq!(a.work, b.work);
         });
     }
+}
+
+/// The 2D tests' discs: a lattice of ~2,500 in a 20 cm box, every radius inflated 30 % (so
+/// that most listed pairs touch), with random velocities and spins (seed `seed`).
+fn pressed_discs(seed: u64) -> dem_core::Particles<2> {
+    let mut p = common::sand_lattice(
+        Region::Box {
+            lo: Vect::<2>::new(0.0, 0.0),
+            hi: Vect::<2>::new(0.2, 0.2),
+        },
+        D_GRAIN,
+        0.1,
+        5,
+        None,
+    );
+    let mut rng = Rng::new(seed);
+    for k in 0..p.len() {
+        p.radius[k] *= 1.3;
+        p.v[k] = Vect::<2>::new(rng.normal(), rng.normal()) * 0.1;
+        p.omega[k] = nalgebra::Vector3::new(0.0, 0.0, rng.normal() * 20.0);
+    }
+    p
+}
+
+/// The 2D tests' floor, rising at 1 cm/s from the start (a moving wall, whose work is booked).
+fn rising_floor_2d() -> Wall<2> {
+    let mut floor = Wall::plane("floor", Vect::<2>::zeros(), Vect::<2>::new(0.0, 1.0));
+    floor.lift = Some(Lift {
+        start: 0.0,
+        speed: 0.01,
+    });
+    floor
 }
